@@ -38,6 +38,7 @@ __all__ = [
     "krylov_matrix",
     "krylov_matrices",
     "check_rotation_matrix",
+    "basis_from_direction",
 ]
 
 #: Names of the supported Krylov-angle conventions.
@@ -128,3 +129,37 @@ def check_rotation_matrix(matrix, field: str = "rotation_matrix", tol: float = 1
         raise InputError(field, "is not a rotation (needs R^T R = I and det R = +1)",
                          "an orthonormal right-handed matrix; re-orthonormalise it or use krylov_deg")
     return r
+
+
+def basis_from_direction(direction) -> np.ndarray:
+    """Rows of a right-handed orthonormal frame whose third axis is the unit vector of ``direction``.
+
+    The first axis is the component of the coordinate axis x, or of y when ``direction`` is within
+    25.8 deg of x (``|u_x| >= 0.9``), orthogonal to ``u``; the second completes the triad.  Returns
+    ``R`` with ``R @ u = [0, 0, 1]``: vectors map as ``v_new = R v`` and ``v = R^T v_new``.
+
+    This is the thruster frame of the relative-motion simulator and of the campaign, built from the
+    debris' nominal position ``L_n`` in the orbital frame (z_T = L_n / |L_n|): for the seed's debris
+    behind the shepherd (``L_n`` along -y) ``x_T = x`` (radial), ``y_T = z`` (orbit normal), ``z_T = -y``.
+
+    Parameters
+    ----------
+    direction : array (3,) or (N, 3)
+        Non-zero vector(s), any length.
+
+    Returns
+    -------
+    ndarray (3, 3) or (N, 3, 3)
+    """
+    u = np.asarray(direction, dtype=float)
+    single = u.ndim == 1
+    u = np.atleast_2d(u)
+    n = np.linalg.norm(u, axis=1, keepdims=True) if u.shape[-1] == 3 else None
+    if u.ndim != 2 or u.shape[1] != 3 or not np.all(np.isfinite(u)) or not np.all(n > 0):
+        raise InputError("direction", f"got {direction!r}", "non-zero finite vectors [x, y, z]")
+    u = u / n
+    ref = np.where(np.abs(u[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
+    x = ref - np.sum(ref * u, axis=1, keepdims=True) * u
+    x /= np.linalg.norm(x, axis=1, keepdims=True)
+    R = np.stack([x, np.cross(u, x), u], axis=1)
+    return R[0] if single else R

@@ -282,7 +282,9 @@ from ionshepherd.beam.force import beam_force  # noqa: E402
 from ionshepherd.beam.plume import Plume  # noqa: E402
 from ionshepherd.beam.projection import Pose  # noqa: E402
 from ionshepherd.frames import krylov_matrix  # noqa: E402
-from ionshepherd.orbit.simulate import MAX_LINEARISATION_SCALE, BeamForceField, beam_frame  # noqa: E402
+from ionshepherd.frames import basis_from_direction as beam_frame  # noqa: E402
+from ionshepherd.mission.beam_field import BeamForceField  # noqa: E402
+from ionshepherd.orbit.simulate import MAX_LINEARISATION_SCALE  # noqa: E402
 
 LN = (0.0, -20.0, 0.0)
 

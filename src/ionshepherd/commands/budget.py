@@ -197,51 +197,8 @@ def case_from_scenario(sc: Scenario) -> BudgetCase:
 
 
 def result_to_json(res: BudgetResult) -> dict[str, Any]:
-    """The ``--json`` object (schema in ``docs/scenario.md``, section "budget")."""
-    ip, op, p, case = res.in_plane, res.out_of_plane, res.profile, res.case
-    ch = p.choice_with
-    profile = []
-    for j in range(len(p.altitude_m)):
-        profile.append({
-            "altitude_km": float(p.altitude_m[j] / 1e3),
-            "density_kg_m3": float(p.density_kg_m3[j]),
-            "compensation_force_N": float(p.compensation_force_N[j]),
-            "compensator_force_N": float(p.compensator_force_N[j]),
-            "k_ec": float(p.k_ec[j]),
-            "k_ac": float(p.k_ac[j]),
-            "plate_angle_deg": float(math.degrees(p.plate_angle_rad[j])),
-            "shepherd_area_m2": float(p.shepherd_area_m2[j]),
-            "phi_m_s2": float(p.phi_with_m_s2[j]),
-            "phi_without_compensator_m_s2": float(p.phi_without_m_s2[j]),
-            "omega_rad_s": float(p.omega_rad_s[j]),
-            "omega0_rad_s": float(ch.omega0_rad_s[j]),
-            "amplitude_m": float(ch.amplitude_m[j]),
-            "impulse_per_orbit_Ns": float(p.impulse_per_orbit_with_Ns[j]),
-            "impulse_per_orbit_without_compensator_Ns": float(p.impulse_per_orbit_without_Ns[j]),
-        })
-    return {
-        "impulse_Ns": {"without_compensator": ip.impulse_without_Ns, "with_compensator": ip.impulse_with_Ns,
-                       "saved": ip.impulse_saved_Ns},
-        "propellant_kg": {"without_compensator": ip.propellant_without_kg, "with_compensator": ip.propellant_with_kg,
-                          "saved": ip.propellant_saved_kg},
-        "thruster_off_altitude_km": None if ip.thruster_off_altitude_m is None else ip.thruster_off_altitude_m / 1e3,
-        "max_compensation_thrust_N": ip.max_compensation_thrust_N,
-        "out_of_plane": {
-            "impulse_Ns": {"without_compensator": op.impulse_without_Ns, "with_compensator": op.impulse_with_Ns,
-                           "extra": op.impulse_extra_Ns},
-            "propellant_kg": {"without_compensator": op.propellant_without_kg,
-                              "with_compensator": op.propellant_with_kg, "extra": op.propellant_extra_kg},
-            "control_isp_s": op.control_isp_s,
-        },
-        "settings": {
-            "integration": case.integration, "air_velocity": case.air_velocity,
-            "altitude_step_km": case.altitude_step_m / 1e3,
-            "earth_radius_km": case.constants.earth_radius_m / 1e3, "mu_m3_s2": case.constants.mu_m3_s2,
-            "earth_rotation_rate_rad_s": case.constants.earth_rotation_rate_rad_s,
-            "g0_m_s2": case.constants.g0_m_s2, "atmosphere": type(case.atmosphere).__name__,
-        },
-        "profile": profile,
-    }
+    """The ``--json`` object: :meth:`BudgetResult.as_dict` (kept for existing callers)."""
+    return res.as_dict()
 
 
 def _summary(res: BudgetResult) -> str:

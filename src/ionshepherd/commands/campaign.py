@@ -42,7 +42,7 @@ from ..mission.campaign import (
     run_campaign,
     run_windows,
 )
-from ..mission.campaign_geometry import build_force_table, julian_date, solid_inertia_kg_m2
+from ..mission.campaign_geometry import ForceTableSpec, julian_date, solid_inertia_kg_m2
 from .budget import case_from_scenario
 
 __all__ = ["add_parser", "run", "CAMPAIGN_KEYS", "campaign_from_scenario", "CampaignScenario", "plot_campaign",
@@ -177,7 +177,7 @@ def campaign_from_scenario(sc: Scenario) -> CampaignScenario:
         default_contour = "silhouette" if shape in NONCONVEX_SHAPES else "convex"
         contour = t.str("force_contour", default_contour, choices=("convex", "concave", "silhouette"))
         try:
-            table = build_force_table(target, plume, dists, step_deg=step, contour=contour)
+            table = ForceTableSpec(target, plume, tuple(dists), step_deg=step, contour=contour)
         except ValueError as exc:
             key = getattr(exc, "field", "force_table_distances_m")
             raise t.error(key if key in CAMPAIGN_KEYS else "force_table_distances_m", getattr(exc, "problem", str(exc)),

@@ -26,7 +26,8 @@ from ..mission import budget
 from ..orbit.control import BinomialInPlane, BinomialOutOfPlane, LqrInPlane
 from ..orbit.relative import BallisticBody, ReferenceOrbit
 from ..errors import InputError
-from ..orbit.simulate import (BEAM_FORCE_UPDATES, BeamForceField, Controller, PairModel, SimulationResult,
+from ..mission.beam_field import BEAM_FORCE_UPDATES, BeamForceField
+from ..orbit.simulate import (Controller, PairModel, SimulationResult,
                               SimulationSettings, check_linearisation, simulate)
 from .budget import case_from_scenario
 

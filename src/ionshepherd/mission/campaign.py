@@ -67,6 +67,7 @@ from ..orbit.relative import density_function
 from . import budget as _budget
 from .campaign_geometry import (
     ForceTable,
+    ForceTableSpec,
     basis_from_direction,
     in_cylindrical_shadow,
     matrix_from_quat,
@@ -120,7 +121,7 @@ class CampaignCase:
         constants (seed 000's tables, :mod:`ionshepherd.mission.budget`).  Its descent rate is not used.
     beam_efficiency : float
         Share of T that reaches the debris along the beam when no ``force_table`` is given (0 < eta <= 1).
-    force_table : ForceTable or None
+    force_table : ForceTable, ForceTableSpec or None
         Body-frame beam force per unit thrust against the beam direction (attitude-dependent force).
     inertia_kg_m2 : ndarray (3, 3) or None
         Debris inertia about its centre of mass, body axes, kg m^2 (needed by the resolved attitude).
@@ -170,7 +171,7 @@ class CampaignCase:
 
     budget: _budget.BudgetCase
     beam_efficiency: float = 1.0
-    force_table: ForceTable | None = None
+    force_table: ForceTable | ForceTableSpec | None = None
     inertia_kg_m2: np.ndarray | None = None
     initial_attitude: np.ndarray = field(default_factory=lambda: np.eye(3))
     initial_rate_rad_s: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -284,6 +285,12 @@ class CampaignCase:
         return math.inf if v is None else float(v)
 
     @property
+    def table(self) -> ForceTable | None:
+        """The beam-force table (a :class:`ForceTableSpec` is built here, on first use), or None."""
+        t = self.force_table
+        return t.build() if isinstance(t, ForceTableSpec) else t
+
+    @property
     def attitude_resolved(self) -> bool:
         return self.force_table is not None and self.attitude == "free"
 
@@ -363,7 +370,7 @@ def mean_beam_force_per_thrust(case: CampaignCase) -> np.ndarray:
     if case.attitude == "held":
         S = basis_from_direction(b).T @ case.initial_attitude  # body -> orbital frame
         ub = S.T @ b
-        return S @ case.force_table.lookup(ub[None], float(np.linalg.norm(case.nominal_position_m)))[0]
+        return S @ case.table.lookup(ub[None], float(np.linalg.norm(case.nominal_position_m)))[0]
     mu = case.budget.constants.mu_m3_s2
     a0 = case.budget.constants.earth_radius_m + case.budget.start_altitude_m
     r, v = _elements_to_eci(a0, 0.0, case.budget.inclination_rad, case.raan_rad, 0.0, 0.0, mu)
@@ -382,7 +389,7 @@ def mean_beam_force_per_thrust(case: CampaignCase) -> np.ndarray:
         b_i = Lk.T @ b
         Cs = np.array([C0 @ _rodrigues(w, 2 * math.pi * j / n_phase) for j in range(n_phase)])
         ub = np.einsum("pji,j->pi", Cs, b_i)
-        G = case.force_table.lookup(ub, d)
+        G = case.table.lookup(ub, d)
         F_i = np.einsum("pij,pj->pi", Cs, G)
         acc += (F_i @ Lk.T).mean(axis=0)
     return acc / nu_
@@ -594,7 +601,7 @@ def _resolved_rhs(case: CampaignCase, w0: float, inplane, eta_ff: float):
     xn, yn, zn = (float(v) for v in case.nominal_position_m)
     bx, by, bz = (float(v) for v in case.beam_direction)
     cos_point = math.cos(case.max_pointing_rad) if case.max_pointing_rad is not None else -2.0
-    table = case.force_table
+    table = case.table
     att = case.attitude_resolved
     if att:
         I = case.inertia_kg_m2
@@ -941,7 +948,7 @@ def _resolved_samples(case: CampaignCase, Y: np.ndarray) -> dict[str, Any]:
         else:
             S = basis_from_direction(case.beam_direction).T @ case.initial_attitude
             ub = (L / d[:, None]) @ S
-        g = np.sum(case.force_table.lookup(ub, d) * ub, axis=1)
+        g = np.sum(case.table.lookup(ub, d) * ub, axis=1)
         out["efficiency_min"], out["efficiency_max"] = float(g.min()), float(g.max())
     else:
         out["efficiency_min"] = out["efficiency_max"] = case.beam_efficiency
@@ -1145,6 +1152,14 @@ class CampaignResult:
             return (f"the shepherd uses {used:.1f} kg of propellant, {100 * used / m:.0f} % of its "
                     f"{m:g} kg; the campaign holds its mass constant, so its thrust-to-mass figures are approximate")
         return None
+
+    def __repr__(self) -> str:
+        return (f"CampaignResult({self.mode}, {self.status!r}, {self.duration_s / 86400:.1f} days, "
+                f"final altitude {self.final_altitude_m / 1e3:.2f} km, {len(self.history['time_s'])} history rows)")
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (the ``--json`` object of ``ionshepherd campaign``): :meth:`summary`."""
+        return self.summary()
 
     def summary(self) -> dict[str, Any]:
         """JSON-ready summary (the ``--json`` object of ``ionshepherd campaign``)."""

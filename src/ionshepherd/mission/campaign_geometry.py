@@ -38,9 +38,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
+from ..frames import basis_from_direction
 
 __all__ = [
     "ForceTable",
+    "ForceTableSpec",
     "build_force_table",
     "constant_force_table",
     "basis_from_direction",
@@ -54,25 +56,6 @@ __all__ = [
 ]
 
 J2000_JD = 2451545.0
-
-
-def basis_from_direction(u) -> np.ndarray:
-    """Rows of an orthonormal frame whose third axis is the unit vector(s) ``u`` (shape (3,) or (N, 3)).
-
-    The first axis is the component of whichever coordinate axis (x, else y) is least parallel to u,
-    made orthogonal to u; the second completes the right-handed triad.  Returns (3, 3) or (N, 3, 3):
-    a matrix ``R`` with ``R @ u = [0, 0, 1]``.
-    """
-    u = np.asarray(u, dtype=float)
-    single = u.ndim == 1
-    u = np.atleast_2d(u)
-    u = u / np.linalg.norm(u, axis=1, keepdims=True)
-    ref = np.where(np.abs(u[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
-    x = ref - np.sum(ref * u, axis=1, keepdims=True) * u
-    x /= np.linalg.norm(x, axis=1, keepdims=True)
-    y = np.cross(u, x)
-    R = np.stack([x, y, u], axis=1)
-    return R[0] if single else R
 
 
 @dataclass(frozen=True, eq=False)
@@ -187,6 +170,52 @@ class ForceTable:
         return float(np.sum(g * w) / np.sum(w))
 
 
+def _check_table_grid(target, distances_m, step_deg: float) -> np.ndarray:
+    """Validate a table's step and distances (cheap: nothing is computed); returns the sorted distances."""
+    if not (0 < step_deg <= 30) or abs(180.0 / step_deg - round(180.0 / step_deg)) > 1e-9:
+        raise InputError("force_table_step_deg", f"got {step_deg!r}", "a step in (0, 30] deg that divides 180")
+    D = np.sort(np.atleast_1d(np.asarray(distances_m, dtype=float)))
+    if not np.all(np.isfinite(D)) or np.any(D <= 0):
+        raise InputError("force_table_distances_m", f"got {D.tolist()}", "positive distances in m")
+    reach = target.extent_m if hasattr(target, "extent_m") else 0.0
+    if D[0] <= reach:
+        raise InputError("force_table_distances_m", f"{D[0]:g} m is inside the target's extent ({reach:g} m)",
+                         "distances larger than the target's largest half-size")
+    return D
+
+
+@dataclass(frozen=True, eq=False)
+class ForceTableSpec:
+    """What :func:`build_force_table` needs, checked but not yet computed (a scenario reader makes these).
+
+    The table itself (thousands of contour integrals: 18 s for a compound bus) is built by
+    :meth:`build` the first time a campaign needs it, once per spec.
+    """
+
+    target: object
+    plume: object
+    distances_m: tuple
+    step_deg: float = 5.0
+    contour: str = "convex"
+
+    def __post_init__(self):
+        D = _check_table_grid(self.target, self.distances_m, self.step_deg)
+        object.__setattr__(self, "distances_m", tuple(float(d) for d in D))
+
+    @property
+    def name(self) -> str:
+        return getattr(self.target, "name", "target")
+
+    def build(self) -> ForceTable:
+        """The table (computed on the first call, then cached)."""
+        t = self.__dict__.get("_table")
+        if t is None:
+            t = build_force_table(self.target, self.plume, self.distances_m, step_deg=self.step_deg,
+                                  contour=self.contour)
+            object.__setattr__(self, "_table", t)
+        return t
+
+
 def build_force_table(target, plume, distances_m, *, step_deg: float = 5.0, contour: str = "convex") -> ForceTable:
     """Tabulate G(u_b, d) = F_b / T for a target in a conical plume (see the module docstring).
 
@@ -205,15 +234,7 @@ def build_force_table(target, plume, distances_m, *, step_deg: float = 5.0, cont
     """
     from ..beam.force import beam_force_batch
 
-    if not (0 < step_deg <= 30) or abs(180.0 / step_deg - round(180.0 / step_deg)) > 1e-9:
-        raise InputError("force_table_step_deg", f"got {step_deg!r}", "a step in (0, 30] deg that divides 180")
-    D = np.sort(np.atleast_1d(np.asarray(distances_m, dtype=float)))
-    if not np.all(np.isfinite(D)) or np.any(D <= 0):
-        raise InputError("force_table_distances_m", f"got {D.tolist()}", "positive distances in m")
-    reach = target.extent_m if hasattr(target, "extent_m") else 0.0
-    if D[0] <= reach:
-        raise InputError("force_table_distances_m", f"{D[0]:g} m is inside the target's extent ({reach:g} m)",
-                         "distances larger than the target's largest half-size")
+    D = _check_table_grid(target, distances_m, step_deg)
     nt = int(round(180.0 / step_deg)) + 1
     npz = int(round(360.0 / step_deg))
     t = np.linspace(0.0, math.pi, nt)
