@@ -17,6 +17,11 @@ thruster frame.  The seed prints ``T_MT = T_psi T_phi T_theta`` with
     T_phi   = [[1, 0, 0], [0,  cos phi, sin phi], [0, -sin phi, cos phi]]
     T_theta = [[cos theta, 0, -sin theta], [0, 1, 0], [sin theta, 0, cos theta]]
 
+Seed 000 uses the orbital frame ``Oxyz`` of the shepherd (:func:`orbital_frame`): x along its radius
+vector, z along its orbital angular momentum, y completing the triad (along the velocity on a circular
+orbit).  Quaternions are scalar-first, ``q = [w, x, y, z]``, and rotate body vectors into the
+inertial frame: ``v_i = C(q) v_b``.
+
 Our reading (docs/validation.md): with that product no body axis of the example cylinder gives the
 published ``|F_x| != |F_y|``; the same matrices multiplied in the opposite order,
 ``T_theta T_phi T_psi``, with the cylinder's axis along body ``x``, reproduce the published force.
@@ -25,6 +30,8 @@ That product is therefore the default convention (``"seed-example"``); the liter
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -39,6 +46,11 @@ __all__ = [
     "krylov_matrices",
     "check_rotation_matrix",
     "basis_from_direction",
+    "orbital_frame",
+    "rotation_about_axis",
+    "quat_from_matrix",
+    "matrix_from_quat",
+    "quat_multiply",
 ]
 
 #: Names of the supported Krylov-angle conventions.
@@ -163,3 +175,71 @@ def basis_from_direction(direction) -> np.ndarray:
     x /= np.linalg.norm(x, axis=1, keepdims=True)
     R = np.stack([x, np.cross(u, x), u], axis=1)
     return R[0] if single else R
+
+
+def orbital_frame(position_m, velocity_m_s) -> np.ndarray:
+    """Rows of seed 000's orbital frame (x radial, y transverse, z along r x v) in the inertial frame.
+
+    ``v_orbital = R @ v_inertial`` and ``v_inertial = R.T @ v_orbital`` for the returned ``R``.
+    """
+    r = np.asarray(position_m, dtype=float)
+    v = np.asarray(velocity_m_s, dtype=float)
+    x = r / np.linalg.norm(r)
+    z = np.cross(r, v)
+    z /= np.linalg.norm(z)
+    return np.array([x, np.cross(z, x), z])
+
+
+def rotation_about_axis(axis, angle_rad: float) -> np.ndarray:
+    """Rotation matrix by ``angle_rad`` about ``axis`` (Rodrigues' formula); the identity for a zero axis."""
+    k = np.asarray(axis, dtype=float)
+    n = np.linalg.norm(k)
+    if n == 0:
+        return np.eye(3)
+    k = k / n
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + math.sin(angle_rad) * K + (1 - math.cos(angle_rad)) * (K @ K)
+
+
+def quat_from_matrix(C) -> np.ndarray:
+    """Scalar-first unit quaternion of a rotation matrix (Shepperd's method; w >= 0)."""
+    C = np.asarray(C, dtype=float)
+    tr = np.trace(C)
+    cands = [1 + tr, 1 + 2 * C[0, 0] - tr, 1 + 2 * C[1, 1] - tr, 1 + 2 * C[2, 2] - tr]
+    k = int(np.argmax(cands))
+    s = math.sqrt(cands[k]) * 2
+    if k == 0:
+        q = [s / 4, (C[2, 1] - C[1, 2]) / s, (C[0, 2] - C[2, 0]) / s, (C[1, 0] - C[0, 1]) / s]
+    elif k == 1:
+        q = [(C[2, 1] - C[1, 2]) / s, s / 4, (C[0, 1] + C[1, 0]) / s, (C[0, 2] + C[2, 0]) / s]
+    elif k == 2:
+        q = [(C[0, 2] - C[2, 0]) / s, (C[0, 1] + C[1, 0]) / s, s / 4, (C[1, 2] + C[2, 1]) / s]
+    else:
+        q = [(C[1, 0] - C[0, 1]) / s, (C[0, 2] + C[2, 0]) / s, (C[1, 2] + C[2, 1]) / s, s / 4]
+    q = np.array(q)
+    if q[0] < 0:
+        q = -q
+    return q / np.linalg.norm(q)
+
+
+def matrix_from_quat(q) -> np.ndarray:
+    """Rotation matrix C(q) (body to inertial) of scalar-first quaternion(s), shape (3, 3) or (N, 3, 3)."""
+    q = np.asarray(q, dtype=float)
+    single = q.ndim == 1
+    q = np.atleast_2d(q)
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    w, x, y, z = q.T
+    C = np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+    ], -2)
+    return C[0] if single else C
+
+
+def quat_multiply(p, q) -> np.ndarray:
+    """Hamilton product p (x) q of scalar-first quaternions."""
+    a0, a1, a2, a3 = p
+    b0, b1, b2, b3 = q
+    return np.array([a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3, a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2,
+                     a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1, a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0])

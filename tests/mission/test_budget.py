@@ -26,7 +26,9 @@ from ionshepherd.mission.budget import (
     plate_angle_rad,
     usage_coefficients,
 )
-from ionshepherd.orbit.atmosphere import ConstantAtmosphere, ExponentialAtmosphere, shepherd_air_velocity_m_s
+from ionshepherd.orbit.atmosphere import ConstantAtmosphere, ExponentialAtmosphere
+from ionshepherd.orbit.kepler import FrameState
+from ionshepherd.orbit.relative import shepherd_air_velocity_m_s
 
 KM = 1e3
 DAY = 86400.0
@@ -171,13 +173,14 @@ def test_phi_vanishes_for_equal_ballistic_coefficients_and_at_zero_inclination(a
 def test_exact_phi_is_the_first_harmonic_of_eq4(inc_deg):
     # Independent route: build a_Dz(theta) from eq. (4) with V_a^d = V_a^s (orbit.atmosphere) and take
     # its Fourier coefficient at the orbital frequency by adaptive quadrature.
+    # (orbit.relative's array wrapper; Phi goes through the budget's orbit average instead)
     c = BudgetConstants.seed000()
     inc = math.radians(inc_deg)
     r, rho, b_s, b_d = 6711e3, 1.15e-11, 2.3 * 55.0 / 500, 2.3 * 7.34 / 1575
     n = math.sqrt(MU_EARTH_M3_S2 / r**3)
 
     def a_z(th):
-        v = shepherd_air_velocity_m_s(r, 0.0, n, th, inc)
+        v = shepherd_air_velocity_m_s(FrameState(r, 0.0, th, n, 0.0, n * n), inc)
         return 0.5 * rho * (b_d - b_s) * np.linalg.norm(v) * v[2]
 
     coef = integrate.quad(lambda th: a_z(th) * math.cos(th), 0, 2 * math.pi, epsrel=1e-12)[0] / math.pi

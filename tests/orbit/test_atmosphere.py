@@ -15,8 +15,6 @@ from ionshepherd.orbit.atmosphere import (
     ConstantAtmosphere,
     ExponentialAtmosphere,
     MsisAtmosphere,
-    debris_air_velocity_m_s,
-    shepherd_air_velocity_m_s,
 )
 
 
@@ -123,64 +121,3 @@ def test_msis_bad_indices_are_refused():
         MsisAtmosphere(ap=float("nan"))
     with pytest.raises(InputError, match="date"):
         MsisAtmosphere(date="yesterday")
-
-
-# --- air velocity -------------------------------------------------------------------------------
-
-def _inertial_air_velocity(L, Ld, r, theta, inc, raan=0.3):
-    """Independent check: build every vector in an inertial frame, subtract the air's velocity, and
-    project on the orbital axes (circular orbit, frame rate n = sqrt(mu/r^3) about z)."""
-    n = math.sqrt(MU_EARTH_M3_S2 / r**3)
-    cO, sO, ci, si, ct, st = math.cos(raan), math.sin(raan), math.cos(inc), math.sin(inc), math.cos(theta), math.sin(theta)
-    xh = np.array([cO * ct - sO * st * ci, sO * ct + cO * st * ci, st * si])
-    yh = np.array([-cO * st - sO * ct * ci, -sO * st + cO * ct * ci, ct * si])
-    zh = np.array([sO * si, -cO * si, ci])
-    C = np.vstack([xh, yh, zh])  # rows: orbital axes in inertial coordinates
-    R_s = r * xh
-    v_s = r * n * yh
-    w_frame = n * zh
-    R_d = R_s + C.T @ L
-    v_d = v_s + C.T @ Ld + np.cross(w_frame, C.T @ L)
-    w_e = EARTH_ROTATION_RATE_RAD_S * np.array([0.0, 0.0, 1.0])
-    va_s = C @ (v_s - np.cross(w_e, R_s))
-    va_d = C @ (v_d - np.cross(w_e, R_d))
-    return va_s, va_d, n
-
-
-@pytest.mark.parametrize("theta, inc", [(0.0, math.pi / 2), (0.7, 1.2), (2.5, 0.4), (4.0, 1.7)])
-def test_air_velocity_against_inertial_frame(theta, inc):
-    r = 6711e3
-    L = np.array([3.0, -40.0, 2.0])
-    Ld = np.array([0.01, -0.02, 0.03])
-    va_s, va_d, n = _inertial_air_velocity(L, Ld, r, theta, inc)
-    ours_s = shepherd_air_velocity_m_s(r, 0.0, n, theta, inc)
-    ours_d = debris_air_velocity_m_s(L, Ld, r, 0.0, n, theta, inc)
-    # the inertial route loses ~1e-16 * 7.7 km/s per operation; 1e-8 m/s is far below any physics
-    np.testing.assert_allclose(ours_s, va_s, atol=1e-8)
-    np.testing.assert_allclose(ours_d, va_d, atol=1e-8)
-
-
-def test_printed_sign_differs_only_in_the_y_z_term():
-    r, n, theta, inc = 6711e3, 1.148e-3, 0.9, 1.3
-    L, Ld = np.array([0.0, 0.0, 5.0]), np.zeros(3)
-    derived = debris_air_velocity_m_s(L, Ld, r, 0.0, n, theta, inc)
-    printed = debris_air_velocity_m_s(L, Ld, r, 0.0, n, theta, inc, as_printed=True)
-    diff = derived - printed
-    assert diff[0] == 0 and diff[2] == 0
-    assert diff[1] == pytest.approx(2 * 5.0 * EARTH_ROTATION_RATE_RAD_S * math.sin(theta) * math.sin(inc))
-
-
-def test_debris_at_the_shepherd_sees_the_shepherd_air_velocity():
-    # seed 000 assumes V_a^d = V_a^s when L and L' are neglected (text before eq. (6))
-    th = np.linspace(0, 2 * np.pi, 7)
-    vs = shepherd_air_velocity_m_s(6711e3, 0.0, 1.148e-3, th, 1.0)
-    vd = debris_air_velocity_m_s(np.zeros((7, 3)), np.zeros((7, 3)), 6711e3, 0.0, 1.148e-3, th, 1.0)
-    assert vs.shape == (7, 3)
-    np.testing.assert_allclose(vs, vd, rtol=1e-15, atol=1e-12)  # same terms, other order
-
-
-def test_polar_orbit_out_of_plane_air_speed_is_r_we_cos_theta():
-    # seed 000: (V_a^s)_z,max = r w_e sin i, at i = 90 deg
-    v = shepherd_air_velocity_m_s(6711e3, 0.0, 1.148e-3, 0.0, math.pi / 2)
-    assert v[2] == pytest.approx(6711e3 * EARTH_ROTATION_RATE_RAD_S, rel=1e-15)
-    assert v[1] == pytest.approx(6711e3 * 1.148e-3, rel=1e-12)  # cos 90 deg ~ 6e-17

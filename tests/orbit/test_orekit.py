@@ -47,7 +47,9 @@ from ionshepherd.orbit.relative import (  # noqa: E402
     ReferenceOrbit,
     differential_drag_acceleration_m_s2,
 )
-from ionshepherd.orbit.simulate import Controller, PairModel, SimulationSettings, simulate, simulate_inertial  # noqa: E402
+from ionshepherd.orbit.inertial import simulate_inertial  # noqa: E402
+from ionshepherd.orbit.pair import Controller, PairModel  # noqa: E402
+from ionshepherd.orbit.simulate import SimulationSettings, simulate  # noqa: E402
 
 pytestmark = pytest.mark.orekit
 

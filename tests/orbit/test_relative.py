@@ -10,11 +10,13 @@ import pytest
 from ionshepherd.constants import EARTH_ROTATION_RATE_RAD_S, MU_EARTH_M3_S2
 from ionshepherd.errors import InputError
 from ionshepherd.orbit import atmosphere as atm
+from ionshepherd.orbit.atmosphere import density_function
+from ionshepherd.orbit.kepler import FrameState
 from ionshepherd.orbit.relative import (
     BallisticBody,
     ReferenceOrbit,
+    air_velocity,
     debris_air_velocity_m_s,
-    density_function,
     differential_drag_acceleration_m_s2,
     drag_acceleration_m_s2,
     linearised_acceleration_m_s2,
@@ -67,7 +69,7 @@ def test_linearised_gravity_matches_exact_difference():
     assert (lin - centrifugal)[0] == pytest.approx(2 * fs.k_s2 * L[0], rel=1e-15)
 
 
-def test_air_velocity_agrees_with_inertial_computation_and_with_atmosphere_module():
+def test_air_velocity_agrees_with_inertial_computation_on_an_eccentric_orbit():
     """V_a^d = v_d - w_e K x R_d, worked out in an inertial frame, against the orbital-frame formula."""
     inc = math.radians(63.0)
     orb = ReferenceOrbit(RE + 400e3, 0.02, inc, argument_of_perigee_rad=0.4)
@@ -90,10 +92,11 @@ def test_air_velocity_agrees_with_inertial_computation_and_with_atmosphere_modul
     got_s = shepherd_air_velocity_m_s(fs, inc)
     np.testing.assert_allclose(got_d, expected_d, rtol=0, atol=1e-8)
     np.testing.assert_allclose(got_s, expected_s, rtol=0, atol=1e-8)
-    # the issue-5 module's functions give the same vectors
-    mod = atm.debris_air_velocity_m_s(L, Ld, fs.radius_m, fs.radial_rate_m_s, fs.omega_rad_s,
-                                      fs.latitude_argument_rad, inc)
-    np.testing.assert_allclose(mod, got_d, rtol=0, atol=1e-9)
+    # the float kernel (what the integrators call) gives the same vector as the array wrapper
+    th = fs.latitude_argument_rad
+    k = air_velocity(*L, *Ld, fs.radius_m, fs.radial_rate_m_s, fs.omega_rad_s, math.cos(th), math.sin(th),
+                     math.cos(inc), math.sin(inc), EARTH_ROTATION_RATE_RAD_S)
+    np.testing.assert_array_equal(np.array(k), got_d)  # the same arithmetic: bit for bit
 
 
 def test_drag_opposes_air_velocity():
@@ -133,3 +136,67 @@ def test_bad_inputs_name_the_field():
         BallisticBody(0.0, 1.0)
     with pytest.raises(InputError, match="altitude_m"):
         ReferenceOrbit.circular(-5.0, RE)
+
+
+# --- air velocity -------------------------------------------------------------------------------
+
+def _inertial_air_velocity(L, Ld, r, theta, inc, raan=0.3):
+    """Independent check: build every vector in an inertial frame, subtract the air's velocity, and
+    project on the orbital axes (circular orbit, frame rate n = sqrt(mu/r^3) about z)."""
+    n = math.sqrt(MU / r**3)
+    cO, sO, ci, si, ct, st = math.cos(raan), math.sin(raan), math.cos(inc), math.sin(inc), math.cos(theta), math.sin(theta)
+    xh = np.array([cO * ct - sO * st * ci, sO * ct + cO * st * ci, st * si])
+    yh = np.array([-cO * st - sO * ct * ci, -sO * st + cO * ct * ci, ct * si])
+    zh = np.array([sO * si, -cO * si, ci])
+    C = np.vstack([xh, yh, zh])  # rows: orbital axes in inertial coordinates
+    R_s = r * xh
+    v_s = r * n * yh
+    w_frame = n * zh
+    R_d = R_s + C.T @ L
+    v_d = v_s + C.T @ Ld + np.cross(w_frame, C.T @ L)
+    w_e = EARTH_ROTATION_RATE_RAD_S * np.array([0.0, 0.0, 1.0])
+    va_s = C @ (v_s - np.cross(w_e, R_s))
+    va_d = C @ (v_d - np.cross(w_e, R_d))
+    return va_s, va_d, n
+
+
+@pytest.mark.parametrize("theta, inc", [(0.0, math.pi / 2), (0.7, 1.2), (2.5, 0.4), (4.0, 1.7)])
+def test_air_velocity_against_inertial_frame(theta, inc):
+    r = 6711e3
+    L = np.array([3.0, -40.0, 2.0])
+    Ld = np.array([0.01, -0.02, 0.03])
+    va_s, va_d, n = _inertial_air_velocity(L, Ld, r, theta, inc)
+    fs = FrameState(r, 0.0, theta, n, 0.0, MU / r**3)
+    ours_s = shepherd_air_velocity_m_s(fs, inc)
+    ours_d = debris_air_velocity_m_s(L, Ld, fs, inc)
+    # the inertial route loses ~1e-16 * 7.7 km/s per operation; 1e-8 m/s is far below any physics
+    np.testing.assert_allclose(ours_s, va_s, atol=1e-8)
+    np.testing.assert_allclose(ours_d, va_d, atol=1e-8)
+
+
+def test_printed_sign_differs_only_in_the_y_z_term():
+    r, n, theta, inc = 6711e3, 1.148e-3, 0.9, 1.3
+    L, Ld = np.array([0.0, 0.0, 5.0]), np.zeros(3)
+    fs = FrameState(r, 0.0, theta, n, 0.0, MU / r**3)
+    derived = debris_air_velocity_m_s(L, Ld, fs, inc)
+    printed = debris_air_velocity_m_s(L, Ld, fs, inc, as_printed=True)
+    diff = derived - printed
+    assert diff[0] == 0 and diff[2] == 0
+    assert diff[1] == pytest.approx(2 * 5.0 * EARTH_ROTATION_RATE_RAD_S * math.sin(theta) * math.sin(inc))
+
+
+def test_debris_at_the_shepherd_sees_the_shepherd_air_velocity():
+    # seed 000 assumes V_a^d = V_a^s when L and L' are neglected (text before eq. (6))
+    th = np.linspace(0, 2 * np.pi, 7)
+    fs = FrameState(6711e3, 0.0, th, 1.148e-3, 0.0, MU / 6711e3**3)
+    vs = shepherd_air_velocity_m_s(fs, 1.0)
+    vd = debris_air_velocity_m_s(np.zeros((7, 3)), np.zeros((7, 3)), fs, 1.0)
+    assert vs.shape == (7, 3)
+    np.testing.assert_allclose(vs, vd, rtol=1e-15, atol=1e-12)  # same terms, other order
+
+
+def test_polar_orbit_out_of_plane_air_speed_is_r_we_cos_theta():
+    # seed 000: (V_a^s)_z,max = r w_e sin i, at i = 90 deg
+    v = shepherd_air_velocity_m_s(FrameState(6711e3, 0.0, 0.0, 1.148e-3, 0.0, MU / 6711e3**3), math.pi / 2)
+    assert v[2] == pytest.approx(6711e3 * EARTH_ROTATION_RATE_RAD_S, rel=1e-15)
+    assert v[1] == pytest.approx(6711e3 * 1.148e-3, rel=1e-12)  # cos 90 deg ~ 6e-17

@@ -11,16 +11,11 @@ import pytest
 from ionshepherd.errors import InputError
 from ionshepherd.mission import budget
 from ionshepherd.orbit.atmosphere import ConstantAtmosphere, ExponentialAtmosphere
-from ionshepherd.orbit.control import BinomialInPlane, BinomialOutOfPlane, LqrInPlane, binomial_omega0_rad_s
+from ionshepherd.orbit.control import BinomialInPlane, BinomialOutOfPlane, LqrInPlane, choose_omega0
 from ionshepherd.orbit.relative import BallisticBody, ReferenceOrbit
-from ionshepherd.orbit.simulate import (
-    Controller,
-    PairModel,
-    SimulationSettings,
-    compare_linear_nonlinear,
-    out_of_plane_harmonic_amplitude_m_s2,
-    simulate,
-)
+from ionshepherd.orbit.inertial import compare_linear_nonlinear
+from ionshepherd.orbit.pair import Controller, PairModel
+from ionshepherd.orbit.simulate import SimulationSettings, out_of_plane_harmonic_amplitude_m_s2, simulate
 
 RE = 6371e3  # seed 000's Earth radius (MISSION.md, "our reading of seed 000")
 SHEPHERD_MASS, DEBRIS = 500.0, BallisticBody(1575.0, 7.34, 2.3)  # seed 000, text before Table 1
@@ -269,8 +264,8 @@ def test_bad_settings_name_the_field():
         Controller(max_force_N=(1, 0, 1))
     with pytest.raises(InputError, match="update_interval_s"):
         Controller(update_interval_s=-2)
-    with pytest.raises(InputError, match="damping_time_s"):
-        binomial_omega0_rad_s(1e-6, 1e-3, 0.5, 0.0)
+    with pytest.raises(InputError, match="damping_time_periods"):
+        choose_omega0(1e-6, 1e-3, 0.5, 0.0)
     with pytest.raises(InputError, match="omega0_rad_s"):
         BinomialOutOfPlane(0.0)
 
@@ -433,7 +428,7 @@ def test_beam_force_field_inputs_are_checked():
         seed001_cylinder_field(table_points=4)
     with pytest.raises(InputError, match="update"):
         seed001_cylinder_field(update="sometimes")
-    from ionshepherd.orbit.simulate import simulate_inertial
+    from ionshepherd.orbit.inertial import simulate_inertial
 
     moving, _, _ = seed001_cylinder_field(table_points=3)
     with pytest.raises(InputError, match="beam_force_field"):

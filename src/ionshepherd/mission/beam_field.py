@@ -19,7 +19,7 @@ from ..beam.force import beam_force, beam_force_batch
 from ..beam.projection import Pose
 from ..errors import InputError
 from ..frames import basis_from_direction
-from ..orbit.simulate import _vec3
+from ..orbit.pair import _vec3
 
 __all__ = ["BEAM_FORCE_UPDATES", "BeamForceField"]
 

@@ -63,7 +63,7 @@ from scipy.integrate import solve_ivp
 
 from ..errors import InputError
 from ..orbit.control import BinomialInPlane, LqrInPlane
-from ..orbit.relative import density_function
+from ..orbit.atmosphere import density_function
 from . import budget as _budget
 from .campaign_geometry import (
     ForceTable,

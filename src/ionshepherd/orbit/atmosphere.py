@@ -14,9 +14,9 @@ reference surface, any array shape; the result has the same shape).  Models:
 :class:`ConstantAtmosphere`
     The same density at every altitude (0 for a vacuum): a limit for tests and what-if studies.
 
-The air-velocity functions give seed 000's V_a^s and V_a^d: the velocity of the shepherd and of the
-debris relative to an atmosphere that co-rotates with the Earth, in the orbital frame Oxyz of seed 000
-(x radial, z along the orbital angular momentum, y completing the right-handed triad).
+:func:`density_function` turns any model into a fast scalar ``density(altitude_m) -> float`` for the
+integrators' right-hand sides.  The velocity of a body relative to the co-rotating air (seed 000's
+V_a^s and V_a^d) is :func:`ionshepherd.orbit.relative.air_velocity`.
 """
 
 from __future__ import annotations
@@ -27,7 +27,6 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from ..constants import EARTH_ROTATION_RATE_RAD_S
 from ..errors import InputError
 
 __all__ = [
@@ -36,8 +35,7 @@ __all__ = [
     "MsisAtmosphere",
     "ConstantAtmosphere",
     "VALLADO_TABLE_8_4",
-    "shepherd_air_velocity_m_s",
-    "debris_air_velocity_m_s",
+    "density_function",
 ]
 
 
@@ -259,112 +257,31 @@ class MsisAtmosphere:
         return rho.reshape(h.shape)
 
 
-# --- air velocity in the orbital frame ------------------------------------------------------------
+def density_function(model):
+    """A fast scalar ``density(altitude_m) -> float`` for an atmosphere model or callable.
 
-
-def shepherd_air_velocity_m_s(
-    radius_m,
-    radial_rate_m_s,
-    latitude_argument_rate_rad_s,
-    latitude_argument_rad,
-    inclination_rad,
-    earth_rotation_rate_rad_s: float = EARTH_ROTATION_RATE_RAD_S,
-) -> np.ndarray:
-    """Velocity of the shepherd relative to the co-rotating atmosphere, orbital frame (seed 000, V_a^s).
-
-    V_a^s = [ r', r (theta' - w_e cos i), r w_e cos(theta) sin i ]  (seed 000, text after eq. (4),
-    after Reid & Misra 2011).
-
-    Parameters
-    ----------
-    radius_m : array_like
-        Orbit radius r of the shepherd, m.
-    radial_rate_m_s : array_like
-        r', m s^-1 (0 on a circular orbit).
-    latitude_argument_rate_rad_s : array_like
-        theta', rad s^-1 (sqrt(mu/r^3) on a circular orbit).
-    latitude_argument_rad : array_like
-        Argument of latitude theta, rad.
-    inclination_rad : array_like
-        Orbit inclination i, rad.
-    earth_rotation_rate_rad_s : float
-        w_e, rad s^-1 (default :data:`~ionshepherd.constants.EARTH_ROTATION_RATE_RAD_S`).
-
-    Returns
-    -------
-    numpy.ndarray, shape (..., 3)
-        [x, y, z] components in m s^-1, broadcast over the inputs.  Drag acts along minus this vector.
+    For an :class:`ExponentialAtmosphere` the table is evaluated with ``math.exp`` and ``bisect``
+    (about 20 times faster than the array method on one altitude, same formula); any other model's
+    ``density_kg_m3`` (or a plain callable) is called and its result converted to float.
     """
-    r, rdot, thdot, th, inc = np.broadcast_arrays(
-        *(np.asarray(a, dtype=float) for a in
-          (radius_m, radial_rate_m_s, latitude_argument_rate_rad_s, latitude_argument_rad, inclination_rad)))
-    we = float(earth_rotation_rate_rad_s)
-    return np.stack([rdot, r * (thdot - we * np.cos(inc)), r * we * np.cos(th) * np.sin(inc)], axis=-1)
+    import bisect
 
+    if isinstance(model, ExponentialAtmosphere):
+        table = model.table
+        h0 = [row[0] * 1e3 for row in table]
+        rho0 = [row[1] for row in table]
+        H = [row[2] * 1e3 for row in table]
+        exp = math.exp
 
-def debris_air_velocity_m_s(
-    relative_position_m,
-    relative_velocity_m_s,
-    radius_m,
-    radial_rate_m_s,
-    latitude_argument_rate_rad_s,
-    latitude_argument_rad,
-    inclination_rad,
-    earth_rotation_rate_rad_s: float = EARTH_ROTATION_RATE_RAD_S,
-    *,
-    as_printed: bool = False,
-) -> np.ndarray:
-    """Velocity of the debris relative to the co-rotating atmosphere, orbital frame (seed 000, V_a^d).
+        def density(altitude_m: float) -> float:
+            if not altitude_m >= 0.0:
+                raise InputError("altitude_m", f"got {altitude_m!r}", "an altitude >= 0 m (the body re-entered?)")
+            i = bisect.bisect_right(h0, altitude_m) - 1
+            return rho0[i] * exp(-(altitude_m - h0[i]) / H[i])
 
-    With L = [x, y, z] the debris' position relative to the shepherd (orbital frame) and L' its rate:
-
-    V_a^d = [ x' + r' - y (theta' - w_e cos i) - z w_e cos(theta) sin i,
-              y' + (r + x)(theta' - w_e cos i) + z w_e sin(theta) sin i,
-              z' + (r + x) w_e cos(theta) sin i - y w_e sin(theta) sin i ]
-
-    This is v_d - w_e k x R_d worked out in the orbital frame (the frame turns at theta' about z; the
-    Earth's axis k has components [sin i sin(theta), sin i cos(theta), cos i]).  Seed 000 prints the
-    z-term of the y-component with a minus sign, "- z w_e sin(theta) sin i"; that sign disagrees with
-    the derivation (``tests/orbit/test_atmosphere.py`` checks ours against an inertial-frame
-    computation).  ``as_printed=True`` gives the printed sign.  The term is of order w_e z (1e-4 m/s
-    for z = 1 m) and changes none of the seed's results.
-
-    Parameters
-    ----------
-    relative_position_m : array_like, shape (..., 3)
-        L = [x, y, z], m.
-    relative_velocity_m_s : array_like, shape (..., 3)
-        L' = [x', y', z'], m s^-1.
-    radius_m, radial_rate_m_s, latitude_argument_rate_rad_s, latitude_argument_rad, inclination_rad
-        The shepherd's r (m), r' (m/s), theta' (rad/s), theta (rad) and i (rad), as in
-        :func:`shepherd_air_velocity_m_s`.
-    earth_rotation_rate_rad_s : float
-        w_e, rad s^-1.
-    as_printed : bool
-        Use the seed's printed sign of the y-component's z-term (default False: the derived sign).
-
-    Returns
-    -------
-    numpy.ndarray, shape (..., 3)
-        m s^-1, broadcast over the inputs.
-    """
-    L = np.asarray(relative_position_m, dtype=float)
-    Ld = np.asarray(relative_velocity_m_s, dtype=float)
-    if L.shape[-1:] != (3,) or Ld.shape[-1:] != (3,):
-        raise InputError("relative_position_m/relative_velocity_m_s",
-                         f"got shapes {L.shape} and {Ld.shape}", "arrays whose last axis has length 3")
-    r, rdot, thdot, th, inc = (np.asarray(a, dtype=float) for a in
-                               (radius_m, radial_rate_m_s, latitude_argument_rate_rad_s,
-                                latitude_argument_rad, inclination_rad))
-    x, y, z = L[..., 0], L[..., 1], L[..., 2]
-    xd, yd, zd = Ld[..., 0], Ld[..., 1], Ld[..., 2]
-    we = float(earth_rotation_rate_rad_s)
-    w_rel = thdot - we * np.cos(inc)
-    wc = we * np.cos(th) * np.sin(inc)
-    ws = we * np.sin(th) * np.sin(inc)
-    sign = -1.0 if as_printed else 1.0
-    vx = xd + rdot - y * w_rel - z * wc
-    vy = yd + (r + x) * w_rel + sign * z * ws
-    vz = zd + (r + x) * wc - y * ws
-    vx, vy, vz = np.broadcast_arrays(vx, vy, vz)
-    return np.stack([vx, vy, vz], axis=-1)
+        return density
+    fn = getattr(model, "density_kg_m3", None) or model
+    if not callable(fn):
+        raise InputError("atmosphere", f"got {type(model).__name__}",
+                         "an object with density_kg_m3(altitude_m) or a callable altitude_m -> kg/m^3")
+    return lambda altitude_m: float(fn(altitude_m))

@@ -21,6 +21,10 @@ Laws
     A linear-quadratic regulator on the Hill-Clohessy-Wiltshire model of the reference orbit, with
     Bryson's rule weights (maximum position error, velocity error and acceleration).
 
+The seed's compensation of the in-plane differential force is here too: :func:`compensation_force_N`
+(F_c) and :func:`usage_coefficients` (how the compensation thruster and the compensator's plates
+share it: k_ec, k_ac).  The simulator, the budget and the campaign all call these.
+
 Without an in-plane position law (the seed's own simulations: only the main thruster's reaction is
 compensated) the in-plane motion is neutrally stable at best: any radial offset x0 makes the debris
 drift along track by -12 pi x0 per orbit (Hill-Clohessy-Wiltshire secular term), and any residual
@@ -41,9 +45,16 @@ __all__ = [
     "BinomialOutOfPlane",
     "BinomialInPlane",
     "LqrInPlane",
-    "binomial_omega0_rad_s",
+    "binomial_acceleration_z",
+    "Omega0Choice",
+    "choose_omega0",
     "forced_amplitude_m",
-    "compensation_force_y_N",
+    "forced_phase_rad",
+    "impulse_per_orbit_Ns",
+    "compensation_force_N",
+    "UsageCoefficients",
+    "usage_coefficients",
+    "plate_angle_rad",
 ]
 
 
@@ -51,6 +62,14 @@ def _positive(name: str, value: float) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
         raise InputError(name, f"got {value!r}", "a positive finite number")
     return float(value)
+
+
+def binomial_acceleration_z(z_offset_m, vz_m_s, k_s2, omega0_rad_s):
+    """Seed 000's binomial out-of-plane law, eq. (7): u_z = -(Omega0^2 - k)(z - z_n) - 2 Omega0 z', m/s^2.
+
+    The closed loop z'' + 2 Omega0 z' + Omega0^2 z = a_Dz has both roots at -Omega0.  Floats or arrays.
+    """
+    return -(omega0_rad_s * omega0_rad_s - k_s2) * z_offset_m - 2.0 * omega0_rad_s * vz_m_s
 
 
 @dataclass(frozen=True)
@@ -80,9 +99,8 @@ class BinomialOutOfPlane:
         return 10.0 / self.omega0_rad_s
 
     def acceleration_z(self, z_offset_m, vz_m_s, k_s2):
-        """u_z, m/s^2, for the offset z - z_n (m), z' (m/s) and k (s^-2)."""
-        w0 = self.omega0_rad_s
-        return -(w0 * w0 - k_s2) * z_offset_m - 2.0 * w0 * vz_m_s
+        """u_z, m/s^2, for the offset z - z_n (m), z' (m/s) and k (s^-2) (:func:`binomial_acceleration_z`)."""
+        return binomial_acceleration_z(z_offset_m, vz_m_s, k_s2, self.omega0_rad_s)
 
 
 @dataclass(frozen=True)
@@ -163,53 +181,182 @@ class LqrInPlane:
         return ux, uy
 
 
-def forced_amplitude_m(phi_m_s2: float, omega0_rad_s: float, orbital_rate_rad_s: float) -> float:
-    """A = Phi / (Omega0^2 + Omega^2), the forced amplitude under eq. (7) (seed 000, eq. (9))."""
-    return phi_m_s2 / (omega0_rad_s ** 2 + orbital_rate_rad_s ** 2)
+def forced_amplitude_m(phi_m_s2, omega0_rad_s, omega_rad_s):
+    """A = Phi / (Omega0^2 + Omega^2), the forced amplitude under eq. (7), m (seed 000, eq. (9)). Floats or arrays."""
+    if isinstance(phi_m_s2, (int, float)) and isinstance(omega0_rad_s, (int, float)) and isinstance(omega_rad_s, (int, float)):
+        return phi_m_s2 / (omega0_rad_s ** 2 + omega_rad_s ** 2)
+    o0 = np.asarray(omega0_rad_s, dtype=float)
+    o = np.asarray(omega_rad_s, dtype=float)
+    return np.asarray(phi_m_s2, dtype=float) / (o0**2 + o**2)
 
 
-def binomial_omega0_rad_s(phi_m_s2: float, orbital_rate_rad_s: float, max_amplitude_m: float,
-                          damping_time_s: float) -> float:
-    """Omega0 that meets both of seed 000's requirements: A <= A_max (eq. (9)) and t_D = 10/Omega0 <= t*.
+def forced_phase_rad(omega0_rad_s, omega_rad_s):
+    """Phase lag phi of the forced motion, tan(phi) = 2 Omega0 Omega / (Omega0^2 - Omega^2), rad.
 
-    Omega0 = max( sqrt(max(Phi/A_max - Omega^2, 0)), 10 / t* )  (seed 000, "choice of Omega0" and
-    Table 2).  This is the rule the budget module applies on its altitude grid; it is repeated here
-    for a single altitude so the simulator does not depend on the budget module.
+    Seed 000, eq. (9); taken in [0, pi] (atan2), the lag of a damped oscillator, pi/2 at Omega0 = Omega.
+    """
+    o0 = np.asarray(omega0_rad_s, dtype=float)
+    o = np.asarray(omega_rad_s, dtype=float)
+    return np.arctan2(2 * o0 * o, o0**2 - o**2)
+
+
+def impulse_per_orbit_Ns(shepherd_mass_kg, phi_m_s2, omega_rad_s):
+    """I_P = m_s int_0^P |u_z| dt = 4 m_s Phi / Omega, N s (seed 000, eq. (12), with u_z = -Phi cos)."""
+    return 4.0 * shepherd_mass_kg * np.asarray(phi_m_s2, dtype=float) / np.asarray(omega_rad_s, dtype=float)
+
+
+@dataclass(frozen=True)
+class Omega0Choice:
+    """The control parameter Omega0 chosen from an amplitude and a damping-time limit (seed 000, fig. 4).
+
+    Attributes
+    ----------
+    omega0_amplitude_rad_s : array
+        Smallest Omega0 with A <= max_amplitude: sqrt(Phi/A_max - Omega^2), 0 if any Omega0 will do.
+    omega0_damping_rad_s : array
+        Smallest Omega0 with t_D = 10/Omega0 <= f P: 10 Omega / (2 pi f).
+    omega0_rad_s : array
+        The larger of the two (Table 2, third column).
+    ratio : array
+        Omega0 / Omega (Table 2, fourth column).
+    amplitude_m : array
+        A at the chosen Omega0 (eq. (9)).
+    phase_rad : array
+        Phase lag at the chosen Omega0 (eq. (9)).
+    damping_time_s, damping_time_periods : array
+        t_D = 10/Omega0, in s and in orbital periods (Table 2, last column).
+    limited_by_damping : array of bool
+        True where the damping-time limit sets Omega0.
+    """
+
+    omega0_amplitude_rad_s: np.ndarray
+    omega0_damping_rad_s: np.ndarray
+    omega0_rad_s: np.ndarray
+    ratio: np.ndarray
+    amplitude_m: np.ndarray
+    phase_rad: np.ndarray
+    damping_time_s: np.ndarray
+    damping_time_periods: np.ndarray
+    limited_by_damping: np.ndarray
+
+
+def choose_omega0(phi_m_s2, omega_rad_s, max_amplitude_m: float, damping_time_periods: float) -> Omega0Choice:
+    """Choose Omega0 so that A <= max_amplitude_m and t_D = 10/Omega0 <= damping_time_periods * P.
+
+    Omega0 = max( sqrt(max(Phi/A_max - Omega^2, 0)), 10 / (f P) ) (seed 000, section "choice of the
+    control parameter Omega0", figure 4 and Table 2).  The budget, the simulator's scenario reader and
+    the campaign's gain schedule all take Omega0 from here.
 
     Parameters
     ----------
-    phi_m_s2 : float
-        Disturbance amplitude Phi, m/s^2 (>= 0).
-    orbital_rate_rad_s : float
-        Omega, rad/s.
+    phi_m_s2 : array_like
+        Phi, m s^-2 (>= 0).
+    omega_rad_s : array_like
+        Omega, rad s^-1.
     max_amplitude_m : float
-        A_max, m (> 0).
-    damping_time_s : float
-        t*, s (> 0).
+        A_max, m (> 0; seed 000: 0.5).
+    damping_time_periods : float
+        f in t_D <= f P (> 0; seed 000: 0.2 and 1.0).
     """
     _positive("max_amplitude_m", max_amplitude_m)
-    _positive("damping_time_s", damping_time_s)
-    if not (math.isfinite(phi_m_s2) and phi_m_s2 >= 0):
-        raise InputError("phi_m_s2", f"got {phi_m_s2!r}", "a finite amplitude >= 0 in m/s^2")
-    by_amplitude = math.sqrt(max(phi_m_s2 / max_amplitude_m - orbital_rate_rad_s ** 2, 0.0))
-    return max(by_amplitude, 10.0 / damping_time_s)
+    _positive("damping_time_periods", damping_time_periods)
+    phi = np.asarray(phi_m_s2, dtype=float)
+    if not np.all(np.isfinite(phi)) or np.any(phi < 0):
+        raise InputError("phi_m_s2", f"got {phi_m_s2!r}", "finite amplitudes >= 0 in m/s^2")
+    om = np.asarray(omega_rad_s, dtype=float)
+    o_a = np.sqrt(np.maximum(phi / max_amplitude_m - om**2, 0.0))
+    period = 2 * np.pi / om
+    o_d = 10.0 / (damping_time_periods * period)
+    o0 = np.maximum(o_a, o_d)
+    t_d = 10.0 / o0
+    return Omega0Choice(
+        omega0_amplitude_rad_s=o_a,
+        omega0_damping_rad_s=o_d,
+        omega0_rad_s=o0,
+        ratio=o0 / om,
+        amplitude_m=forced_amplitude_m(phi, o0, om),
+        phase_rad=forced_phase_rad(o0, om),
+        damping_time_s=t_d,
+        damping_time_periods=t_d / period,
+        limited_by_damping=o_d >= o_a,
+    )
 
 
-def compensation_force_y_N(beam_force_y_N, debris_drag_y_N, main_thrust_y_N, shepherd_drag_y_N,
-                           shepherd_mass_kg: float, debris_mass_kg: float, max_thrust_N: float = math.inf,
-                           max_relief_N=0.0):
-    """Along-track compensation force on the shepherd that equalises the transverse accelerations.
+# --- the in-plane compensation (seed 000, "total impulse of the additional thruster") ----------------
 
-    F = (m^s/m^d)(F_beam,y + D^d_y) - T_main,y - D^s_y, limited to [-max_thrust_N, max_relief_N].
-    The negative part is the compensation thruster (it pushes against the direction of flight only);
-    the positive part, up to ``max_relief_N``, is drag given back by turning the compensator's plates
-    towards the flow (seed 000: k_ac = F_c / F_y^ac once the thruster is off), at most the plates'
-    whole drag.  With the beam force -T_ep, the main thruster's reaction +T_ep and drag forces of
-    magnitude F_a,y this is minus seed 000's F_c = T_ep (1 + m^s/m^d) - F^s_a,y + (m^s/m^d) F^d_a,y
-    (section "total impulse of the additional thruster"), with the shepherd's drag including its
-    compensator.  Floats or arrays.
+
+def compensation_force_N(main_thrust_N, shepherd_mass_kg, debris_mass_kg, shepherd_drag_N=0.0, debris_drag_N=0.0,
+                         *, beam_force_N=None):
+    """F_c, the along-track force against the flight direction that keeps the pair's accelerations equal, N.
+
+    F_c = T + (m_s/m_d)(F_b + D_d) - D_s: the shepherd's along-track deceleration equals the debris'
+    one, (T - D_s - F_c)/m_s = -(F_b + D_d)/m_d, with T the main thruster's forward push on the
+    shepherd, F_b the beam's braking force on the debris and D_s, D_d the bodies' along-track drags
+    (all as magnitudes against the flight, floats or arrays).  With the whole thrust passed to the
+    debris (``beam_force_N=None``: F_b = T) this is seed 000's F_c = T_ep (1 + m_s/m_d) - F_a,y^s +
+    (m_s/m_d) F_a,y^d (the shepherd's drag without the compensator); with a beam that passes the share
+    eta of T (F_b = eta T) and no drag it is Bombardelli & Pelaez (2011)'s compensation thrust
+    T (1 + eta m_s/m_d) (100 mN, eta 0.7, m_s/m_d = 300/5000: 104.2 mN).
     """
-    f = (shepherd_mass_kg / debris_mass_kg) * (beam_force_y_N + debris_drag_y_N) - main_thrust_y_N - shepherd_drag_y_N
-    if isinstance(f, np.ndarray) or isinstance(max_relief_N, np.ndarray):
-        return np.clip(f, -max_thrust_N, max_relief_N)
-    return min(max_relief_N, max(-max_thrust_N, f))
+    fb = main_thrust_N if beam_force_N is None else beam_force_N
+    return main_thrust_N + (shepherd_mass_kg / debris_mass_kg) * (fb + debris_drag_N) - shepherd_drag_N
+
+
+@dataclass(frozen=True)
+class UsageCoefficients:
+    """Named result of :func:`usage_coefficients`: thrust T (N), k_ec, k_ac (floats or arrays)."""
+
+    thrust_N: np.ndarray
+    k_ec: np.ndarray
+    k_ac: np.ndarray
+
+
+def usage_coefficients(compensation_force_N_, compensator_force_N, max_thrust_N: float = 1.0) -> UsageCoefficients:
+    """How the compensation thruster and the compensator share F_c (seed 000, k_c, k_ec and k_ac, text before fig. 2).
+
+    k_c = (F_c - F_y^ac)/T_epc; k_ec = k_c if k_c > 0 else 0; k_ac = 1 if k_ec > 0 else F_c/F_y^ac.
+    The thruster then gives T = k_ec T_epc = max(F_c - F_y^ac, 0) and the plates k_ac F_y^ac.  Where
+    F_c < 0 (the shepherd's own drag exceeds what is needed) no plate angle helps: k_ac is clipped to
+    [0, 1]; without plates (F_y^ac = 0) k_ac = 0.  Floats give floats (the integrators' right-hand
+    sides), arrays give arrays; both follow the same rule.
+
+    Parameters
+    ----------
+    compensation_force_N_ : float or array_like
+        F_c, N (:func:`compensation_force_N`).
+    compensator_force_N : float or array_like
+        F_y^ac, transverse drag of the fully deployed compensator, N.
+    max_thrust_N : float
+        T_epc, N (> 0); only k_ec depends on it.
+    """
+    fc, fac = compensation_force_N_, compensator_force_N
+    if isinstance(fc, float) and isinstance(fac, float):
+        thrust = fc - fac if fc > fac else 0.0
+        if thrust > 0:
+            k_ac = 1.0
+        elif fac > 0:
+            k_ac = min(1.0, max(0.0, fc / fac))
+        else:
+            k_ac = 0.0
+        return UsageCoefficients(thrust, thrust / max_thrust_N, k_ac)
+    fc = np.asarray(fc, dtype=float)
+    fac = np.broadcast_to(np.asarray(fac, dtype=float), fc.shape)
+    thrust = np.maximum(fc - fac, 0.0)
+    k_ec = thrust / max_thrust_N
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(fac > 0, fc / np.where(fac > 0, fac, 1.0), 0.0)
+    k_ac = np.where(k_ec > 0, 1.0, np.clip(ratio, 0.0, 1.0))
+    return UsageCoefficients(thrust, k_ec, k_ac)
+
+
+def plate_angle_rad(k_ac) -> np.ndarray:
+    """Angle alpha of the compensator plates to the flow that gives a usage coefficient k_ac, rad.
+
+    Plate model (ours; seed 000 states only k_ac = 0 parallel, 1 normal to the flow): flat plates of
+    constant C_D whose drag is proportional to their area projected normal to the flow, S_a sin(alpha),
+    so k_ac = sin(alpha) and alpha = arcsin(k_ac).
+    """
+    k = np.asarray(k_ac, dtype=float)
+    if np.any(~np.isfinite(k)) or np.any(k < 0) or np.any(k > 1):
+        raise InputError("k_ac", "outside [0, 1]", "usage coefficients between 0 and 1")
+    return np.arcsin(k)

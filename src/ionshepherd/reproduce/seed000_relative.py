@@ -19,16 +19,11 @@ import numpy as np
 from ..io.report import Comparison, Figure, ReportSection, Table
 from ..mission.budget import choose_omega0, compute_profile, impulse_per_orbit_Ns, phi_m_s2
 from ..orbit.control import BinomialInPlane, BinomialOutOfPlane
-from ..orbit.relative import BallisticBody, ReferenceOrbit
-from ..orbit.simulate import (
-    Controller,
-    PairModel,
-    SimulationResult,
-    SimulationSettings,
-    compare_linear_nonlinear,
-    out_of_plane_harmonic_amplitude_m_s2,
-    simulate,
-)
+from ..orbit.inertial import compare_linear_nonlinear
+from ..orbit.kepler import ReferenceOrbit
+from ..orbit.pair import Controller, PairModel
+from ..orbit.relative import BallisticBody
+from ..orbit.simulate import SimulationResult, SimulationSettings, out_of_plane_harmonic_amplitude_m_s2, simulate
 from .seed000_budget import seed_case
 
 __all__ = ["build", "TABLE2_SIMULATED", "TABLE3_SIMULATED"]

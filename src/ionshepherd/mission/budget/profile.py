@@ -1,0 +1,351 @@
+"""The whole budget of a descent: the profile over altitude, Table 1's W and G, I_Sigma (seed 000).
+
+:func:`compute_budget` integrates the compensation thruster's thrust T(h) (W = (1/|v_h|) int T dh,
+Table 1) and the out-of-plane disturbance Phi(h) (I_Sigma = 4 m_s/(2 pi |v_h|) int Phi dh, figure 8)
+over the descent; :func:`compute_profile` gives every quantity on an altitude grid (figures 2-4, 7).
+F_c, the usage coefficients k_ec and k_ac, the choice of Omega0 and I_P are the kernels of
+:mod:`ionshepherd.orbit.control`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import optimize
+
+from ...errors import InputError
+from ...orbit.control import (
+    Omega0Choice,
+    choose_omega0,
+    compensation_force_N,
+    impulse_per_orbit_Ns,
+    plate_angle_rad,
+    usage_coefficients,
+)
+from .case import BudgetCase
+from .formulas import integrate_altitude, orbital_rate_rad_s, phi_m_s2, propellant_kg, transverse_drag_N
+
+__all__ = ["BudgetProfile", "InPlaneBudget", "OutOfPlaneBudget", "BudgetResult", "compute_profile", "compute_budget"]
+
+
+@dataclass(frozen=True)
+class BudgetProfile:
+    """Every quantity of the budget along an altitude grid (arrays of the grid's length).
+
+    Attributes
+    ----------
+    altitude_m, radius_m, density_kg_m3 : array
+    compensation_force_N : array
+        F_c (figure 2).
+    compensator_force_N : array
+        F_y^ac, the fully deployed compensator's transverse drag.
+    thrust_without_N, thrust_with_N : array
+        Compensation thrust without the compensator (max(F_c, 0)) and with it (max(F_c - F_y^ac, 0)).
+    k_ec, k_ac : array
+        Usage coefficients (figure 3).
+    plate_angle_rad : array
+        arcsin(k_ac) (plate model of :func:`plate_angle_rad`).
+    shepherd_area_m2 : array
+        S_s = S_sc + k_ac S_a, the out-of-plane area with the compensator (Table 3: k_ac S_a).
+    omega_rad_s : array
+        Orbital rate Omega.
+    phi_with_m_s2, phi_without_m_s2 : array
+        Phi with and without the compensator.
+    choice_with, choice_without : Omega0Choice
+        Omega0, amplitude, phase, t_D with and without the compensator.
+    impulse_per_orbit_with_Ns, impulse_per_orbit_without_Ns : array
+        I_P (figure 7, curves 1 and 2).
+    """
+
+    altitude_m: np.ndarray
+    radius_m: np.ndarray
+    density_kg_m3: np.ndarray
+    compensation_force_N: np.ndarray
+    compensator_force_N: np.ndarray
+    thrust_without_N: np.ndarray
+    thrust_with_N: np.ndarray
+    k_ec: np.ndarray
+    k_ac: np.ndarray
+    plate_angle_rad: np.ndarray
+    shepherd_area_m2: np.ndarray
+    omega_rad_s: np.ndarray
+    phi_with_m_s2: np.ndarray
+    phi_without_m_s2: np.ndarray
+    choice_with: Omega0Choice
+    choice_without: Omega0Choice
+    impulse_per_orbit_with_Ns: np.ndarray
+    impulse_per_orbit_without_Ns: np.ndarray
+
+
+@dataclass(frozen=True)
+class InPlaneBudget:
+    """Compensation thruster's impulse and propellant over the descent (seed 000, Table 1).
+
+    Attributes
+    ----------
+    impulse_without_Ns, impulse_with_Ns, impulse_saved_Ns : float
+        W without and with the compensator, and their difference.
+    propellant_without_kg, propellant_with_kg, propellant_saved_kg : float
+        G = W / (Isp g0).
+    thruster_off_altitude_m : float or None
+        Highest altitude below which the compensator alone suffices (F_c = F_y^ac); None if it never does
+        within the descent.
+    max_compensation_thrust_N : float
+        T_epc used for k_ec.
+    """
+
+    impulse_without_Ns: float
+    impulse_with_Ns: float
+    impulse_saved_Ns: float
+    propellant_without_kg: float
+    propellant_with_kg: float
+    propellant_saved_kg: float
+    thruster_off_altitude_m: float | None
+    max_compensation_thrust_N: float
+
+
+@dataclass(frozen=True)
+class OutOfPlaneBudget:
+    """Out-of-plane control impulse over the descent, I_Sigma (seed 000, figure 8 and the 4.35 kN s).
+
+    Attributes
+    ----------
+    impulse_without_Ns, impulse_with_Ns, impulse_extra_Ns : float
+        I_Sigma without the compensator (S_s = S_sc), with it (S_s = S_sc + k_ac S_a), and the difference.
+    propellant_without_kg, propellant_with_kg, propellant_extra_kg : float
+        For ``control_isp_s``.
+    control_isp_s : float
+    """
+
+    impulse_without_Ns: float
+    impulse_with_Ns: float
+    impulse_extra_Ns: float
+    propellant_without_kg: float
+    propellant_with_kg: float
+    propellant_extra_kg: float
+    control_isp_s: float
+
+
+@dataclass(frozen=True)
+class BudgetResult:
+    """The result of :func:`compute_budget`."""
+
+    case: BudgetCase
+    in_plane: InPlaneBudget
+    out_of_plane: OutOfPlaneBudget
+    profile: BudgetProfile
+
+    def __repr__(self) -> str:
+        ip, op = self.in_plane, self.out_of_plane
+        return (f"BudgetResult(W without {ip.impulse_without_Ns / 1e3:.4g} kN s, with {ip.impulse_with_Ns / 1e3:.4g} kN s, "
+                f"saved {ip.impulse_saved_Ns / 1e3:.4g} kN s; out-of-plane extra {op.impulse_extra_Ns / 1e3:.4g} kN s; "
+                f"{len(self.profile.altitude_m)} altitudes)")
+
+    def as_dict(self) -> dict:
+        """Plain-JSON summary: what ``ionshepherd budget FILE --json`` prints (schema in ``docs/scenario.md``)."""
+
+        ip, op, p, case = self.in_plane, self.out_of_plane, self.profile, self.case
+        ch = p.choice_with
+        profile = []
+        for j in range(len(p.altitude_m)):
+            profile.append({
+                "altitude_km": float(p.altitude_m[j] / 1e3),
+                "density_kg_m3": float(p.density_kg_m3[j]),
+                "compensation_force_N": float(p.compensation_force_N[j]),
+                "compensator_force_N": float(p.compensator_force_N[j]),
+                "k_ec": float(p.k_ec[j]),
+                "k_ac": float(p.k_ac[j]),
+                "plate_angle_deg": float(math.degrees(p.plate_angle_rad[j])),
+                "shepherd_area_m2": float(p.shepherd_area_m2[j]),
+                "phi_m_s2": float(p.phi_with_m_s2[j]),
+                "phi_without_compensator_m_s2": float(p.phi_without_m_s2[j]),
+                "omega_rad_s": float(p.omega_rad_s[j]),
+                "omega0_rad_s": float(ch.omega0_rad_s[j]),
+                "amplitude_m": float(ch.amplitude_m[j]),
+                "impulse_per_orbit_Ns": float(p.impulse_per_orbit_with_Ns[j]),
+                "impulse_per_orbit_without_compensator_Ns": float(p.impulse_per_orbit_without_Ns[j]),
+            })
+        return {
+            "impulse_Ns": {"without_compensator": ip.impulse_without_Ns, "with_compensator": ip.impulse_with_Ns,
+                           "saved": ip.impulse_saved_Ns},
+            "propellant_kg": {"without_compensator": ip.propellant_without_kg, "with_compensator": ip.propellant_with_kg,
+                              "saved": ip.propellant_saved_kg},
+            "thruster_off_altitude_km": None if ip.thruster_off_altitude_m is None else ip.thruster_off_altitude_m / 1e3,
+            "max_compensation_thrust_N": ip.max_compensation_thrust_N,
+            "out_of_plane": {
+                "impulse_Ns": {"without_compensator": op.impulse_without_Ns, "with_compensator": op.impulse_with_Ns,
+                               "extra": op.impulse_extra_Ns},
+                "propellant_kg": {"without_compensator": op.propellant_without_kg,
+                                  "with_compensator": op.propellant_with_kg, "extra": op.propellant_extra_kg},
+                "control_isp_s": op.control_isp_s,
+            },
+            "settings": {
+                "integration": case.integration, "air_velocity": case.air_velocity,
+                "altitude_step_km": case.altitude_step_m / 1e3,
+                "earth_radius_km": case.constants.earth_radius_m / 1e3, "mu_m3_s2": case.constants.mu_m3_s2,
+                "earth_rotation_rate_rad_s": case.constants.earth_rotation_rate_rad_s,
+                "g0_m_s2": case.constants.g0_m_s2, "atmosphere": type(case.atmosphere).__name__,
+            },
+            "profile": profile,
+        }
+
+
+class _Model:
+    """The budget's integrands as functions of altitude, for one case."""
+
+    def __init__(self, case: BudgetCase, max_thrust_N: float | None = None):
+        self.case = case
+        self.c = case.constants
+        self.max_thrust_N = max_thrust_N
+
+    def radius(self, h):
+        return self.c.earth_radius_m + np.asarray(h, dtype=float)
+
+    def forces(self, h):
+        cs = self.case
+        h = np.asarray(h, dtype=float)
+        r = self.radius(h)
+        rho = np.asarray(cs.atmosphere.density_kg_m3(h), dtype=float)
+        kw = dict(constants=self.c, air_velocity=cs.air_velocity)
+        i = cs.inclination_rad
+        f_s = transverse_drag_N(rho, cs.shepherd.area_m2, cs.shepherd.drag_coefficient, r, i, **kw)
+        f_d = transverse_drag_N(rho, cs.debris.area_m2, cs.debris.drag_coefficient, r, i, **kw)
+        f_ac = transverse_drag_N(rho, cs.compensator_area_m2, cs.shepherd.drag_coefficient, r, i, **kw)
+        fc = compensation_force_N(cs.main_thrust_N, cs.shepherd.mass_kg, cs.debris.mass_kg, f_s, f_d)
+        return r, rho, fc, f_ac
+
+    def thrust_without(self, h):
+        return np.maximum(self.forces(h)[2], 0.0)
+
+    def thrust_with(self, h):
+        _, _, fc, fac = self.forces(h)
+        return np.maximum(fc - fac, 0.0)
+
+    def k_ac(self, h):
+        _, _, fc, fac = self.forces(h)
+        return usage_coefficients(fc, fac, 1.0).k_ac
+
+    def phi(self, h, with_compensator: bool):
+        cs = self.case
+        r, rho, fc, fac = self.forces(h)
+        area = cs.shepherd.area_m2 + (usage_coefficients(fc, fac, 1.0).k_ac * cs.compensator_area_m2
+                                      if with_compensator else 0.0)
+        b_s = cs.shepherd.drag_coefficient * area / cs.shepherd.mass_kg
+        return phi_m_s2(rho, r, b_s, cs.debris.ballistic_m2_kg, cs.inclination_rad,
+                        constants=self.c, air_velocity=cs.air_velocity)
+
+    def thruster_off_altitude(self) -> float | None:
+        """Where the compensation thruster switches off on the way down (F_c = F_y^ac), m.
+
+        The start altitude if it is off from the start, None if it stays on to the end.  Found on the
+        case's grid from the top down, then refined by Brent's method between the two nodes.
+        """
+        grid = self.case.altitude_grid_m()
+        _, _, fc, fac = self.forces(grid)
+        on = (fc - fac) > 0
+        if not on[-1]:
+            return float(grid[-1])
+        off = np.nonzero(~on)[0]
+        if off.size == 0:
+            return None
+        j = int(off[-1])  # highest node where it is off; node j + 1 above it is on
+
+        def gap(h):
+            _, _, a, b = self.forces(np.asarray(h))
+            return float(a - b)
+
+        if gap(grid[j]) == 0.0:
+            return float(grid[j])
+        return float(optimize.brentq(gap, grid[j], grid[j + 1], xtol=1e-6, rtol=1e-14))
+
+    def breakpoints(self, extra=()):
+        pts = list(getattr(self.case.atmosphere, "layer_boundaries_m", ()))
+        return [float(p) for p in (*pts, *extra) if p is not None]
+
+
+def compute_profile(case: BudgetCase, altitudes_m=None, *, max_compensation_thrust_N: float | None = None) -> BudgetProfile:
+    """Every budget quantity at the given altitudes (default: the case's grid), seed 000 figs 2-4, 7.
+
+    Parameters
+    ----------
+    case : BudgetCase
+    altitudes_m : array_like, optional
+        Altitudes, m (default :meth:`BudgetCase.altitude_grid_m`).
+    max_compensation_thrust_N : float, optional
+        T_epc for k_ec (default: ``case.compensation_max_thrust_N``, else the largest F_c on the
+        case's grid).
+    """
+    m = _Model(case)
+    h = case.altitude_grid_m() if altitudes_m is None else np.atleast_1d(np.asarray(altitudes_m, dtype=float))
+    r, rho, fc, fac = m.forces(h)
+    t_max = max_compensation_thrust_N or case.compensation_max_thrust_N
+    if t_max is None:
+        t_max = float(np.max(m.forces(case.altitude_grid_m())[2]))
+    if not t_max > 0:
+        raise InputError("compensation_max_thrust_N", "the compensation force is never positive on the descent",
+                         "check the masses, areas and main thrust: no compensation thruster is needed")
+    use = usage_coefficients(fc, fac, t_max)
+    if case.compensation_max_thrust_N is not None:
+        grid = case.altitude_grid_m()
+        _, _, fc_g, fac_g = m.forces(grid)
+        need = np.maximum(fc_g - fac_g, 0.0)
+        j = int(np.argmax(need))
+        if need[j] > t_max * (1 + 1e-12):
+            raise InputError("compensation_max_thrust_N",
+                             f"{t_max:g} N is below the thrust needed at {grid[j] / 1e3:g} km ({need[j]:.6g} N)",
+                             "a larger maximum thrust, a larger compensator, or leave it unset (largest F_c)")
+    area = case.shepherd.area_m2 + use.k_ac * case.compensator_area_m2
+    om = orbital_rate_rad_s(r, case.constants.mu_m3_s2)
+    phi_w = m.phi(h, True)
+    phi_wo = m.phi(h, False)
+    return BudgetProfile(
+        altitude_m=h, radius_m=r, density_kg_m3=rho, compensation_force_N=fc, compensator_force_N=fac,
+        thrust_without_N=np.maximum(fc, 0.0), thrust_with_N=use.thrust_N, k_ec=use.k_ec, k_ac=use.k_ac,
+        plate_angle_rad=plate_angle_rad(use.k_ac), shepherd_area_m2=area, omega_rad_s=om,
+        phi_with_m_s2=phi_w, phi_without_m_s2=phi_wo,
+        choice_with=choose_omega0(phi_w, om, case.max_amplitude_m, case.damping_time_periods),
+        choice_without=choose_omega0(phi_wo, om, case.max_amplitude_m, case.damping_time_periods),
+        impulse_per_orbit_with_Ns=impulse_per_orbit_Ns(case.shepherd.mass_kg, phi_w, om),
+        impulse_per_orbit_without_Ns=impulse_per_orbit_Ns(case.shepherd.mass_kg, phi_wo, om),
+    )
+
+
+def compute_budget(case: BudgetCase) -> BudgetResult:
+    """The in-plane (Table 1) and out-of-plane (I_Sigma) budgets of a descent, and the profile.
+
+    W = (1/|v_h|) int T(h) dh (seed 000, W = A / v_h) with T = max(F_c, 0) without the compensator and
+    max(F_c - F_y^ac, 0) with it; G = W/(Isp g0).  I_Sigma = 4 m_s/(2 pi |v_h|) int Phi(h) dh (seed 000,
+    the equation for I_Sigma after eq. (12)), with S_s = S_sc (without) or S_sc + k_ac S_a (with).
+    """
+    m = _Model(case)
+    h_off = m.thruster_off_altitude()
+    lo, hi = case.end_altitude_m, case.start_altitude_m
+    kw = dict(method=case.integration, step_m=case.altitude_step_m, breakpoints_m=m.breakpoints([h_off]))
+    vh = case.descent_rate_m_s
+    w_wo = integrate_altitude(m.thrust_without, lo, hi, **kw) / vh
+    w_w = integrate_altitude(m.thrust_with, lo, hi, **kw) / vh
+    g0 = case.constants.g0_m_s2
+    profile = compute_profile(case)
+    t_max = case.compensation_max_thrust_N
+    if t_max is None:
+        t_max = float(np.max(profile.compensation_force_N))
+    in_plane = InPlaneBudget(
+        impulse_without_Ns=w_wo, impulse_with_Ns=w_w, impulse_saved_Ns=w_wo - w_w,
+        propellant_without_kg=float(propellant_kg(w_wo, case.compensation_isp_s, g0)),
+        propellant_with_kg=float(propellant_kg(w_w, case.compensation_isp_s, g0)),
+        propellant_saved_kg=float(propellant_kg(w_wo - w_w, case.compensation_isp_s, g0)),
+        thruster_off_altitude_m=h_off, max_compensation_thrust_N=t_max,
+    )
+    scale = 4 * case.shepherd.mass_kg / (2 * math.pi * vh)
+    i_wo = scale * integrate_altitude(lambda h: m.phi(h, False), lo, hi, **kw)
+    i_w = scale * integrate_altitude(lambda h: m.phi(h, True), lo, hi, **kw)
+    isp = case.control_isp_s
+    out = OutOfPlaneBudget(
+        impulse_without_Ns=i_wo, impulse_with_Ns=i_w, impulse_extra_Ns=i_w - i_wo,
+        propellant_without_kg=float(propellant_kg(i_wo, isp, g0)),
+        propellant_with_kg=float(propellant_kg(i_w, isp, g0)),
+        propellant_extra_kg=float(propellant_kg(i_w - i_wo, isp, g0)), control_isp_s=isp,
+    )
+    return BudgetResult(case=case, in_plane=in_plane, out_of_plane=out, profile=profile)
