@@ -27,14 +27,9 @@ from ionshepherd.mission.campaign import (
     run_windows,
     with_changes,
 )
-from ionshepherd.mission.campaign_geometry import (
-    build_force_table,
-    constant_force_table,
-    in_cylindrical_shadow,
-    matrix_from_quat,
-    quat_from_matrix,
-    sun_direction_eci,
-)
+from ionshepherd.beam.force.table import build_force_table, constant_force_table
+from ionshepherd.frames import matrix_from_quat, quat_from_matrix
+from ionshepherd.orbit.ephemeris import in_cylindrical_shadow, sun_direction_eci
 from ionshepherd.orbit.atmosphere import ConstantAtmosphere
 
 
@@ -76,7 +71,7 @@ def test_bombardelli_duration(reference):
 
 def test_bombardelli_compensation_thrust(reference):
     # Bombardelli & Pelaez (2011): compensation thruster 104.2 mN = T (1 + eta m_s / m_d)
-    assert compensation_force_N(0.1, 0.7, 300.0, 5000.0) == pytest.approx(0.1042, rel=1e-12)
+    assert compensation_force_N(0.1, 300.0, 5000.0, beam_force_N=0.7 * 0.1) == pytest.approx(0.1042, rel=1e-12)
     assert reference.summary()["compensator"]["max_compensation_thrust_N"] == pytest.approx(0.1042, rel=1e-3)
     # the shepherd's impulses: beam T * t, compensation 104.2 mN * t
     t = reference.duration_s
@@ -86,9 +81,12 @@ def test_bombardelli_compensation_thrust(reference):
 
 
 def test_compensation_force_is_seed000s_at_full_transfer():
-    fs, fd = 3e-3, 5e-3
-    ours = compensation_force_N(0.031, 1.0, 500.0, 1575.0, fs, fd)
-    assert ours == pytest.approx(float(budget.compensation_force_N(0.031, 500.0, 1575.0, fs, fd)), rel=1e-14)
+    # seed 000 prints F_c = T_ep (1 + m_s/m_d) - F_a,y^s + (m_s/m_d) F_a,y^d (text before figure 2); the
+    # kernel is written T + (m_s/m_d)(F_b + D_d) - D_s, which reduces to it when the beam passes all of T
+    fs, fd, T, ms, md = 3e-3, 5e-3, 0.031, 500.0, 1575.0
+    printed = T * (1 + ms / md) - fs + (ms / md) * fd
+    assert compensation_force_N(T, ms, md, fs, fd) == pytest.approx(printed, rel=1e-14)
+    assert compensation_force_N(T, ms, md, fs, fd, beam_force_N=T) == compensation_force_N(T, ms, md, fs, fd)
 
 
 def test_drag_shortens_the_campaign():

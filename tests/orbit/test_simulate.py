@@ -295,7 +295,7 @@ def thrust_plume(thrust_N=0.031):
 
 
 def test_beam_frame_is_the_campaigns_and_maps_the_seed_geometry():
-    from ionshepherd.mission.campaign_geometry import basis_from_direction
+    from ionshepherd.frames import basis_from_direction
 
     # debris behind the shepherd: x_T radial, y_T orbit normal, z_T = -y (along the beam)
     np.testing.assert_allclose(beam_frame(LN), [[1, 0, 0], [0, 0, 1], [0, -1, 0]], atol=1e-15)

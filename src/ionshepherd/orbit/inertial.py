@@ -20,7 +20,7 @@ from scipy.integrate import solve_ivp
 from ..errors import InputError
 from .dynamics import PairDynamics, compensation_y_N
 from .pair import Controller, PairModel
-from .relative import drag_force
+from .relative import air_velocity_inertial, drag_force
 from .simulate import SimulationResult, SimulationSettings, simulate
 
 __all__ = ["InertialResult", "simulate_inertial", "LinearisationCheck", "compare_linear_nonlinear"]
@@ -108,7 +108,7 @@ def simulate_inertial(model: PairModel, controller: Controller, settings: Simula
     def drag(rvec, vvec, b):
         # drag relative to the co-rotating air, V - w_e K x R with K = [0, 0, 1] (seed 000, eq. (4), one body)
         return drag_force(dens(sqrt(rvec[0] ** 2 + rvec[1] ** 2 + rvec[2] ** 2) - Re), b,
-                          vvec[0] + we * rvec[1], vvec[1] - we * rvec[0], vvec[2])
+                          *air_velocity_inertial(*rvec, *vvec, we))
 
     def to_inertial(F, xh, yh, zh):
         return tuple(F[0] * xh[i] + F[1] * yh[i] + F[2] * zh[i] for i in range(3))

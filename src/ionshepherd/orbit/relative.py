@@ -22,6 +22,7 @@ numpy arrays (post-processing, the budget's profiles) alike:
 :func:`relative_acceleration`      eqs. (1)-(3)
 :func:`air_velocity`               V_a^d of a body at L relative to the shepherd (after eq. (4));
                                    V_a^s is the same at L = 0, L' = 0
+:func:`air_velocity_inertial`      the same physics in an Earth-centred inertial frame, V - w_e K x R
 :func:`drag_force`                 -(1/2) rho C_D S |V_a| V_a, each body's term of eq. (4)
 
 The array functions below (:func:`linearised_acceleration_m_s2`, :func:`shepherd_air_velocity_m_s`,
@@ -45,6 +46,7 @@ __all__ = [
     "BallisticBody",
     "relative_acceleration",
     "air_velocity",
+    "air_velocity_inertial",
     "drag_force",
     "linearised_acceleration_m_s2",
     "shepherd_air_velocity_m_s",
@@ -160,14 +162,25 @@ def air_velocity(x, y, z, vx, vy, vz, radius_m, radial_rate_m_s, omega, cos_thet
             vz + rx * wc - y * ws)
 
 
+def air_velocity_inertial(rx, ry, rz, vx, vy, vz, earth_rotation_rate_rad_s):
+    """A body's velocity relative to the co-rotating air in an Earth-centred inertial frame, V - w_e K x R, m/s.
+
+    K = [0, 0, 1], the Earth's axis: (V_x + w_e R_y, V_y - w_e R_x, V_z).  The inertial propagations
+    (the linearisation check, the campaign) take the air velocity from here; in the orbital frame the
+    same vector is :func:`air_velocity`.  Floats or arrays; ``earth_rotation_rate_rad_s = 0`` for air
+    at rest in the inertial frame.
+    """
+    return vx + earth_rotation_rate_rad_s * ry, vy - earth_rotation_rate_rad_s * rx, vz
+
+
 def drag_force(density_kg_m3, drag_area_m2, vx, vy, vz):
     """Aerodynamic drag -(1/2) rho C_D S |V_a| V_a as the tuple (F_x, F_y, F_z), N (seed 000, eq. (4), one body).
 
     ``drag_area_m2`` is (1/2) C_D S (:attr:`BallisticBody.drag_area_m2`); divide by the mass for the
     acceleration.  Floats or arrays.
     """
-    f = drag_area_m2 * density_kg_m3 * (vx * vx + vy * vy + vz * vz) ** 0.5
-    return -f * vx, -f * vy, -f * vz
+    q = density_kg_m3 * (vx * vx + vy * vy + vz * vz) ** 0.5  # rho |V_a|
+    return -(drag_area_m2 * (q * vx)), -(drag_area_m2 * (q * vy)), -(drag_area_m2 * (q * vz))
 
 
 # --- array wrappers ----------------------------------------------------------------------------

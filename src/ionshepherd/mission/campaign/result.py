@@ -1,0 +1,193 @@
+"""What a campaign returns: :class:`CampaignResult` (history, impulses, propellant, summary) and the windows' comparison."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .case import PROPELLANT_WARNING_FRACTION, CampaignCase
+from .state import CampaignState
+
+__all__ = ["CampaignResult", "WindowComparison"]
+
+
+@dataclass
+class CampaignResult:
+    """What :func:`run_campaign` returns.
+
+    Attributes
+    ----------
+    mode, status : str
+    complete : bool
+        True only when the campaign reached its end altitude (or a window its duration).  False when
+        it paused (``max_segments``, status ``"running"``: ``state`` continues it, see :attr:`paused`)
+        or stopped before the end (``"stopped: ..."``: max_duration_s, a distance limit, a rising
+        altitude, an orbit no longer elliptic).
+    state : CampaignState
+    history : dict of str -> ndarray
+        One row per segment end (and t = 0): time, altitude, elements, cumulative impulses
+        (``main_Ns``, ``compensation_Ns``, ``control_{x,y,z}_Ns``, ``unmet_Ns``), beam and drag
+        Delta-v of the debris, segment means of efficiency, compensation thrust, k_ac, plate angle,
+        eclipse fraction, and (resolved) relative-position statistics and attitude.
+    duration_s, final_altitude_m, delta_v_m_s : float
+        Campaign time, final altitude (a - R_E), the debris' Delta-v from the beam.  The summary's
+        ``shepherd_delta_v_m_s`` is the shepherd's total thruster impulse (main + compensation +
+        control) over its mass, held constant: the sum of what its thrusters give, not its net
+        velocity change, and an underestimate of the rocket-equation figure once the propellant is
+        a sizeable share of that mass (:meth:`propellant_warning`).
+    impulse_Ns, propellant_kg : dict
+        Per thruster: "main", "compensation", "control" (and "control_x/y/z", "unmet" for the impulse).
+    nfev : int
+        Right-hand-side evaluations in this run (not across resumes).
+    """
+
+    case: CampaignCase
+    mode: str
+    status: str
+    complete: bool
+    state: CampaignState
+    history: dict[str, np.ndarray]
+    nfev: int = 0
+
+    @property
+    def paused(self) -> bool:
+        """True when the run paused between segments (``max_segments``) and can be resumed."""
+        return self.status == "running"
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.history["time_s"][-1])
+
+    @property
+    def final_altitude_m(self) -> float:
+        return float(self.history["altitude_m"][-1])
+
+    def total(self, name: str) -> float:
+        return float(self.history[name][-1])
+
+    @property
+    def delta_v_m_s(self) -> float:
+        return self.total("dv_beam_m_s")
+
+    @property
+    def impulse_Ns(self) -> dict[str, float]:
+        c = {k: self.total(f"control_{k}_Ns") for k in "xyz"}
+        return {"main": self.total("main_Ns"), "compensation": self.total("compensation_Ns"),
+                "control": sum(c.values()), **{f"control_{k}": v for k, v in c.items()},
+                "unmet": self.total("unmet_Ns")}
+
+    @property
+    def propellant_kg(self) -> dict[str, float]:
+        bc = self.case.budget
+        g0 = bc.constants.g0_m_s2
+        imp = self.impulse_Ns
+        return {"main": imp["main"] / (self.case.main_isp_s * g0),
+                "compensation": imp["compensation"] / (bc.compensation_isp_s * g0),
+                "control": imp["control"] / (bc.control_isp_s * g0)}
+
+    def propellant_warning(self) -> str | None:
+        """A warning when the propellant exceeds 10 % of the shepherd's mass (held constant here), else None."""
+        m = self.case.budget.shepherd.mass_kg
+        used = sum(self.propellant_kg.values())
+        if used > PROPELLANT_WARNING_FRACTION * m:
+            return (f"the shepherd uses {used:.1f} kg of propellant, {100 * used / m:.0f} % of its "
+                    f"{m:g} kg; the campaign holds its mass constant, so its thrust-to-mass figures are approximate")
+        return None
+
+    def __repr__(self) -> str:
+        return (f"CampaignResult({self.mode}, {self.status!r}, {self.duration_s / 86400:.1f} days, "
+                f"final altitude {self.final_altitude_m / 1e3:.2f} km, {len(self.history['time_s'])} history rows)")
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (the ``--json`` object of ``ionshepherd campaign``): :meth:`summary`."""
+        return self.summary()
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-ready summary (the ``--json`` object of ``ionshepherd campaign``)."""
+        h = self.history
+        bc = self.case.budget
+        dur = self.duration_s
+        comp_t = h["compensation_thrust_N"]
+        kac = h["k_ac"]
+        fin = np.isfinite(kac)
+        eff = h["efficiency"][np.isfinite(h["efficiency"])]
+        imp = self.impulse_Ns
+        out = {
+            "mode": self.mode,
+            "status": self.status,
+            "complete": self.complete,
+            "duration_days": dur / 86400.0,
+            "final_altitude_km": self.final_altitude_m / 1e3,
+            "start_altitude_km": bc.start_altitude_m / 1e3,
+            "end_altitude_km": bc.end_altitude_m / 1e3,
+            "delta_v_m_s": self.delta_v_m_s,
+            "delta_v_drag_m_s": self.total("dv_drag_m_s"),
+            "shepherd_delta_v_m_s": (imp["main"] + imp["compensation"] + imp["control"]) / bc.shepherd.mass_kg,
+            "impulse_Ns": imp,
+            "propellant_kg": self.propellant_kg,
+            "compensator": {
+                "mean_k_ac": float(self.total("k_ac_s") / dur) if dur > 0 else math.nan,
+                "max_compensation_thrust_N": float(np.nanmax(comp_t)) if np.any(np.isfinite(comp_t)) else 0.0,
+                "thruster_off_fraction": float(np.mean(comp_t[np.isfinite(comp_t)] <= 0)) if np.any(np.isfinite(comp_t)) else math.nan,
+                "min_plate_angle_deg": float(np.degrees(np.nanmin(h["plate_angle_rad"]))) if np.any(fin) else math.nan,
+            },
+            "efficiency": {"mean": float(self.total("efficiency_s") / self.total("beam_on_s")) if self.total("beam_on_s") > 0 else math.nan,
+                           "min": float(eff.min()) if eff.size else math.nan,
+                           "max": float(eff.max()) if eff.size else math.nan},
+            "eclipse_fraction": float(self.total("shadow_s") / dur) if dur > 0 else 0.0,
+            "segments": int(len(h["time_s"]) - 1),
+        }
+        if self.mode == "resolved":
+            om = h["offset_max_m"][1:]
+            out["relative_position"] = {
+                "offset_max_m": np.nanmax(om, axis=0).tolist() if len(om) else [math.nan] * 3,
+                "offset_rms_m": np.sqrt(np.nanmean(h["offset_std_m"][1:] ** 2 + h["offset_mean_m"][1:] ** 2,
+                                                   axis=0)).tolist() if len(om) else [math.nan] * 3,
+                "min_distance_m": float(np.nanmin(h["min_distance_m"][1:])) if len(om) else math.nan,
+                "max_pointing_deg": float(np.degrees(np.nanmax(h["max_pointing_rad"][1:]))) if len(om) else math.nan,
+            }
+            if self.case.attitude_resolved:
+                out["attitude"] = {"final_spin_rate_deg_s": float(np.degrees(h["spin_rate_rad_s"][-1])),
+                                   "initial_spin_rate_deg_s": float(np.degrees(h["spin_rate_rad_s"][0]))}
+        return out
+
+
+def _stack_history(hist: dict[str, list]) -> dict[str, np.ndarray]:
+    return {k: np.asarray(v, dtype=float) for k, v in hist.items()}
+
+
+
+@dataclass(frozen=True)
+class WindowComparison:
+    """A resolved window at one altitude against the averaged model's rates there.
+
+    Attributes
+    ----------
+    altitude_m, duration_s : float
+    descent_rate_m_s : (averaged, resolved)
+    compensation_thrust_N, main_thrust_N, control_force_N : (averaged, resolved)
+        Mean rates of the impulses (control: sum of the three axes).
+    efficiency : (averaged, resolved)
+    offset_max_m : ndarray (3,)
+        Resolved: largest |L - L_n| per axis over the window.
+    """
+
+    altitude_m: float
+    duration_s: float
+    descent_rate_m_s: tuple[float, float]
+    compensation_thrust_N: tuple[float, float]
+    main_thrust_N: tuple[float, float]
+    control_force_N: tuple[float, float]
+    efficiency: tuple[float, float]
+    offset_max_m: np.ndarray
+    resolved: CampaignResult
+
+    def relative_differences(self) -> dict[str, float]:
+        out = {}
+        for name in ("descent_rate_m_s", "compensation_thrust_N", "main_thrust_N", "efficiency"):
+            a, r = getattr(self, name)
+            out[name] = (r - a) / abs(a) if a else math.nan
+        return out
