@@ -1,0 +1,112 @@
+"""Many poses at once: :func:`beam_force_batch`."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import shapely
+
+from ...errors import InputError
+from ..plume import Plume
+from ..projection import Pose
+from ..targets import Target
+from . import contour as _contour
+from .methods import beam_force
+from .projected import DEFAULT_PROJECTION_DISTANCE_M, check_conical, plane_scale
+from .result import BatchForceResult
+
+__all__ = ["beam_force_batch"]
+
+
+def beam_force_batch(
+    target: Target,
+    positions_m,
+    rotations,
+    plume: Plume,
+    contour: str = "convex",
+    *,
+    method: str = "contour",
+    projection_distance_m: float = DEFAULT_PROJECTION_DISTANCE_M,
+    concave_ratio: float = 0.3,
+    **method_options: Any,
+) -> BatchForceResult:
+    """The force of any method for many poses.
+
+    Parameters
+    ----------
+    target : Target
+    positions_m : array (P, 3)
+        Centres of mass in the thruster frame, m.
+    rotations : array (P, 3, 3)
+        Body-to-thruster rotations.
+    plume : Plume
+    contour : {"convex", "concave", "silhouette"}
+        ``method="contour"`` with ``"convex"`` is vectorised end to end (shapely's array functions);
+        everything else loops over :func:`~ionshepherd.beam.force.beam_force`.
+    method : str
+        A name of :data:`~ionshepherd.beam.force.METHODS`.
+    projection_distance_m, concave_ratio, **method_options
+        As in :func:`~ionshepherd.beam.force.beam_force`.
+    """
+    B = np.asarray(positions_m, dtype=float).reshape(-1, 3)
+    R = np.asarray(rotations, dtype=float).reshape(-1, 3, 3)
+    if len(B) != len(R):
+        raise InputError("rotations", f"{len(R)} rotations for {len(B)} positions", "one rotation per position")
+    if not (np.all(np.isfinite(B)) and np.all(np.isfinite(R))):
+        raise InputError("poses", "contain NaN or infinity", "finite positions and rotations")
+    f = float(projection_distance_m)
+    if method == "contour":
+        check_conical(plume, "contour")
+        unknown = [k for k in method_options if k != "truncate_at_divergence"]
+        if unknown:
+            raise InputError(f"force.{unknown[0]}", "is not an option of the 'contour' method",
+                             "its options: truncate_at_divergence")
+    if method == "contour" and contour == "convex":
+        F = _convex_contour_forces(target, B, R, plume, f, bool(method_options.get("truncate_at_divergence", False)))
+        torque = np.cross(F, B)
+    else:
+        res = [beam_force(target, Pose(B[i], R[i]), plume, method, contour, projection_distance_m=f,
+                          concave_ratio=concave_ratio, **method_options) for i in range(len(B))]
+        F = np.array([r.force_N for r in res], dtype=float).reshape(-1, 3)
+        if method == "contour":
+            torque = np.cross(F, B)  # every elementary force acts along a ray through the apex
+        else:
+            torque = np.array([r.torque_Nm for r in res], dtype=float).reshape(-1, 3)
+    frac = F[:, 2] / plume.momentum_flux_N
+    kind = contour
+    if method != "contour":
+        frac = np.array([r.intercepted_fraction for r in res], dtype=float)
+        kind = res[0].contour_kind if res else None
+    return BatchForceResult(F, torque, frac, method, kind, B, target.name, plume.model,
+                            float(plume.momentum_flux_N), f)
+
+
+def _convex_contour_forces(target: Target, B: np.ndarray, R: np.ndarray, plume: Plume, f: float,
+                           truncate: bool) -> np.ndarray:
+    """The contour method on the convex hull, vectorised over poses (seed 001, eqs. 8 and 12-14, exact)."""
+    k, a = plane_scale(plume, f)
+    rc = f * plume.tan_divergence if truncate else None
+    P = len(B)
+    pts = np.einsum("pij,vj->pvi", R, target.vertices_m) + B[:, None, :]  # (P, V, 3)
+    if np.any(pts[..., 2] <= 0):
+        bad = int(np.flatnonzero(np.any(pts[..., 2] <= 0, axis=1))[0])
+        raise InputError("positions_m", f"pose {bad}: the target reaches behind the cone apex (z_T <= 0)",
+                         "place every target in front of the thruster")
+    xy = f * pts[..., :2] / pts[..., 2:3]
+    V = xy.shape[1]
+    lines = shapely.linestrings(xy.reshape(-1, 2), indices=np.repeat(np.arange(P), V))
+    hulls = shapely.convex_hull(lines)
+    coords, idx = shapely.get_coordinates(hulls, return_index=True)
+    same = idx[1:] == idx[:-1]
+    Pe, Qe, owner = coords[:-1][same], coords[1:][same], idx[:-1][same]
+    Iz, Ix, Iy = _contour.edge_integrals(Pe, Qe, a, rc)
+    if rc is not None:
+        owner = np.repeat(owner, 3)
+    # shapely's hull rings may be clockwise: orient by each hull's signed area
+    sgn2 = np.bincount(idx[:-1][same], weights=Pe[:, 0] * Qe[:, 1] - Qe[:, 0] * Pe[:, 1], minlength=P)
+    sign = np.sign(sgn2)
+    Ix = np.bincount(owner, Ix, minlength=P) * sign
+    Iy = np.bincount(owner, Iy, minlength=P) * sign
+    Iz = np.bincount(owner, Iz, minlength=P) * sign
+    return k * np.stack([Ix / f, Iy / f, Iz], axis=1)

@@ -1,0 +1,154 @@
+"""The two projection methods, ``"grid"`` and ``"contour"`` (seed 001, eqs. 8-14), and :func:`force_from_contour`.
+
+Both work on the central projection, which is exact in the conical plume (seed 001, text before
+eq. 8).  Every elementary force then acts along a line through the cone apex, so the torque about the
+centre of mass ``B`` is exactly ``F x B`` (the thruster-frame torque ``sum (p - B) x dF`` with
+``p x dF = 0``); the grid also forms that sum element by element, as a check.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ...errors import InputError
+from ..plume import Plume
+from ..projection import CONTOUR_KINDS, Pose, target_contour
+from ..targets import Target
+from . import contour as _contour
+from . import grid as _grid
+from .result import ForceResult
+
+__all__ = ["force_from_contour", "contour_force", "grid_force", "PROJECTION_METHODS"]
+
+#: The methods :func:`force_from_contour` offers.
+PROJECTION_METHODS = ("grid", "contour")
+
+DEFAULT_PROJECTION_DISTANCE_M = 1.0
+
+
+def check_conical(plume: Plume, method: str) -> None:
+    """Refuse anything but a conical :class:`Plume` (the projection methods' requirement)."""
+    if not isinstance(plume, Plume):
+        raise InputError("plume", f"got {type(plume).__name__}", "an ionshepherd.beam.plume.Plume")
+    if plume.model != "conical":
+        raise InputError(
+            "beam.model", f"the {method!r} method works on the central projection, exact only in the conical plume",
+            "model = 'conical' (the self-similar plume needs a 3-D surface integration)")
+
+
+def plane_scale(plume: Plume, f: float) -> tuple[float, float]:
+    """``(m u0^2 N, a)`` of the plane density (seed 001, eqs. 12-13)."""
+    N, a = plume.plane_constants(f)
+    return plume.ion_mass_kg * plume.velocity_m_s**2 * N, a
+
+
+def force_from_contour(
+    contour,
+    plume: Plume,
+    center_of_mass_m,
+    *,
+    projection_distance_m: float = DEFAULT_PROJECTION_DISTANCE_M,
+    method: str = "contour",
+    truncate_at_divergence: bool = False,
+    rings: int = 100,
+    sectors: int = 360,
+    node_rule: str = "all",
+    area_rule: str = "exact",
+    center_rule: str = "nodes",
+    contour_kind: str | None = None,
+    target_name: str | None = None,
+) -> ForceResult:
+    """The force from a contour already in the projection plane (seed 001, eqs. 9-14 or their exact form).
+
+    Parameters
+    ----------
+    contour : shapely Polygon or MultiPolygon
+        Contour of the target's central projection on the plane ``z = f``, m.
+    plume : Plume
+        Conical plume.
+    center_of_mass_m : array (3,)
+        ``B``, the target's centre of mass in the thruster frame (for the torque), m.
+    projection_distance_m : float
+        ``f``, m, the plane the contour lies in.
+    method : {"contour", "grid"}
+    truncate_at_divergence : bool
+        ``contour`` only: cut the beam at the divergence cone, as the grid does (the grid always does).
+    rings, sectors, node_rule, area_rule, center_rule
+        ``grid`` only, see :mod:`.grid`.
+    contour_kind, target_name : str, optional
+        Labels carried into the result (``ForceResult.contour_kind``, ``ForceResult.target``).
+    """
+    check_conical(plume, method)
+    f = float(projection_distance_m)
+    if not (math.isfinite(f) and f > 0):
+        raise InputError("projection_distance_m", f"got {projection_distance_m!r}", "a positive distance in m")
+    B = np.asarray(center_of_mass_m, dtype=float)
+    if B.shape != (3,) or not np.all(np.isfinite(B)):
+        raise InputError("center_of_mass_m", f"got {center_of_mass_m!r}", "three finite coordinates in m")
+    k, a = plane_scale(plume, f)
+    diag: dict[str, Any] = {}
+    if method == "contour":
+        rc = f * plume.tan_divergence if truncate_at_divergence else None
+        I = _contour.polygon_integrals(contour, a, rc)
+        diag["truncate_at_divergence"] = bool(truncate_at_divergence)
+        F = k * np.array([I[0] / f, I[1] / f, I[2]])
+        torque = cross3(F, B)
+    elif method == "grid":
+        g = _grid.beam_grid(f, plume.divergence_rad, rings, sectors, area_rule, center_rule)
+        I, mask, w = _grid.grid_integrals(g, contour, a, node_rule)
+        F = k * np.array([I[0] / f, I[1] / f, I[2]])
+        # direct sum of (p - B) x dF over the elements, p the element centre on the plane (its line of action)
+        c = g.centers_xy[mask]
+        p = np.c_[c, np.full(len(c), f)]
+        dF = k * w[mask][:, None] * np.c_[c / f, np.ones(len(c))]
+        torque = np.cross(p - B, dF).sum(axis=0)
+        diag.update(rings=int(rings), sectors=int(sectors), node_rule=node_rule, area_rule=area_rule,
+                    center_rule=center_rule, elements_inside=int(mask.sum()), elements_total=int(mask.size),
+                    torque_identity_Nm=[float(v) for v in np.cross(F, B)], grid=g, mask=mask)
+    else:
+        raise InputError("force.method", f"unknown method {method!r}",
+                         "one of " + ", ".join(map(repr, PROJECTION_METHODS)))
+    frac = float(F[2] / plume.momentum_flux_N)
+    if contour_kind is not None:
+        diag["contour_kind"] = contour_kind
+    return ForceResult(F, torque, frac, method, contour, f, diag, contour_kind, target_name, plume.model,
+                       float(plume.momentum_flux_N))
+
+
+def cross3(a, b) -> np.ndarray:
+    """Cross product of two 3-vectors (np.cross's axis handling costs more than the product here)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def projected_contour(target: Target, pose: Pose, plume: Plume, method: str, contour: str,
+                      projection_distance_m: float, concave_ratio: float):
+    """The target's contour on the plane ``z = f`` (after the checks every projection method makes)."""
+    if contour not in CONTOUR_KINDS:
+        raise InputError("force.contour", f"unknown contour {contour!r}", "one of " + ", ".join(map(repr, CONTOUR_KINDS)))
+    check_conical(plume, method)
+    return target_contour(target, pose, projection_distance_m, contour, concave_ratio)
+
+
+def contour_force(target: Target, pose: Pose, plume: Plume, *, contour: str = "convex",
+                  projection_distance_m: float = DEFAULT_PROJECTION_DISTANCE_M, concave_ratio: float = 0.3,
+                  truncate_at_divergence: bool = False) -> ForceResult:
+    """The ``"contour"`` method: the plane integral of eqs. 12-14 done exactly along the contour's edges
+    (:mod:`.contour`); ``truncate_at_divergence`` cuts the beam at its divergence cone."""
+    geom = projected_contour(target, pose, plume, "contour", contour, projection_distance_m, concave_ratio)
+    return force_from_contour(geom, plume, pose.position_m, projection_distance_m=projection_distance_m,
+                              method="contour", truncate_at_divergence=truncate_at_divergence,
+                              contour_kind=contour, target_name=target.name)
+
+
+def grid_force(target: Target, pose: Pose, plume: Plume, *, contour: str = "convex",
+               projection_distance_m: float = DEFAULT_PROJECTION_DISTANCE_M, concave_ratio: float = 0.3,
+               rings: int = 100, sectors: int = 360, node_rule: str = "all", area_rule: str = "exact",
+               center_rule: str = "nodes") -> ForceResult:
+    """The ``"grid"`` method: seed 001's beam finite elements and point-in-polygon test (eqs. 9-14, :mod:`.grid`)."""
+    geom = projected_contour(target, pose, plume, "grid", contour, projection_distance_m, concave_ratio)
+    return force_from_contour(geom, plume, pose.position_m, projection_distance_m=projection_distance_m,
+                              method="grid", rings=rings, sectors=sectors, node_rule=node_rule, area_rule=area_rule,
+                              center_rule=center_rule, contour_kind=contour, target_name=target.name)
