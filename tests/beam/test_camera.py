@@ -160,15 +160,6 @@ def test_empty_image_is_a_clear_error():
         cm.extract_contour(np.full((80, 64), 0.3), _cam(), correct=False)
 
 
-def test_unreadable_and_missing_files(tmp_path):
-    bad = tmp_path / "photo.png"
-    bad.write_bytes(b"this is not a PNG")
-    with pytest.raises(InputError, match="image: cannot read"):
-        cm.read_image(bad)
-    with pytest.raises(InputError, match="image: .* not found"):
-        cm.read_image(tmp_path / "nope.png")
-
-
 def test_image_size_must_match_camera():
     with pytest.raises(InputError, match=r"camera.pixels.*pixels = \[64, 80\]"):
         cm.extract_contour(_square_image(), _cam(N=80, M=64), threshold=0.5, correct=False)
@@ -244,27 +235,6 @@ def test_render_is_deterministic_and_noise_is_seeded():
     c = cm.render(t, pose, cam, noise_sigma=0.02, seed=4)
     assert np.array_equal(a.grey, b.grey) and not np.array_equal(a.grey, c.grey)
     assert a.grey.shape == (64, 64) and 0 <= a.grey.min() and a.grey.max() <= 1
-
-
-def test_png_round_trip_and_no_overwrite(tmp_path):
-    g = np.linspace(0, 1, 48 * 32).reshape(32, 48)
-    p8 = cm.write_png(tmp_path / "a.png", g)
-    assert np.max(np.abs(cm.read_image(p8) - g)) <= 0.5 / 255 + 1e-12
-    p16 = cm.write_png(tmp_path / "b.png", g, bit_depth=16)
-    assert np.max(np.abs(cm.read_image(p16) - g)) <= 0.5 / 65535 + 1e-12
-    with pytest.raises(FileExistsError):
-        cm.write_png(p8, g, overwrite=False)
-
-
-def test_jpeg_and_colour_photos_are_read(tmp_path):
-    from PIL import Image
-
-    rgb = np.zeros((80, 64, 3), np.uint8)
-    rgb[40:60, 10:30] = (200, 200, 200)
-    Image.fromarray(rgb).save(tmp_path / "p.jpg", quality=95)
-    ic = cm.extract_contour(tmp_path / "p.jpg", _cam(), correct=False)  # Otsu: middle of the flat optimum
-    # JPEG ringing moves the edge by a fraction of a pixel at most: the area within 5 % of 400 px
-    assert ic.sensor.area / (1e-5) ** 2 == pytest.approx(400, rel=0.05)
 
 
 def test_renderer_matches_the_apex_silhouette():
@@ -479,6 +449,3 @@ def test_torque_with_a_given_centre_of_mass_and_the_estimate():
         cm.force_from_image(img, cam, plume, projection_distance_m=F_PLANE, center_of_mass_m=[0, 7.0])
 
 
-def test_a_folder_is_not_an_image(tmp_path):
-    with pytest.raises(InputError, match="is a folder, not an image file"):
-        cm.read_image(tmp_path)

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ionshepherd.beam.camera import read_image
+from ionshepherd.io.images import read_image
 from ionshepherd.cli import main
 from ionshepherd.io.camera_scenario import load_image_force_scenario, load_render_scenario
 from ionshepherd.io.scenario import load_scenario
@@ -126,7 +126,7 @@ def test_force_image_errors(tmp_path, capsys):
     assert main(["force", str(sc), "--image", str(tmp_path / "none.png")]) == 2
     assert "not found" in capsys.readouterr().err
     # a photo of the wrong size
-    from ionshepherd.beam.camera import write_png
+    from ionshepherd.io.images import write_png
 
     small = write_png(tmp_path / "small.png", np.zeros((10, 12)))
     assert main(["force", str(sc), "--image", str(small)]) == 2

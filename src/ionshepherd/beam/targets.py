@@ -2,9 +2,9 @@
 
 Every target is a :class:`Target`: vertices in metres in the body frame, whose origin is the centre
 of mass and whose axes are the principal axes (seed 001), and triangular faces with outward normals
-(counter-clockwise seen from outside).  Primitives are built here with numpy; meshes are read from
-STL/OBJ/PLY files with trimesh, and are *not* re-centred unless asked, because a mesh's origin is
-usually the user's chosen centre of mass.
+(counter-clockwise seen from outside).  Primitives are built here with numpy, and any mesh from its
+arrays (:func:`from_arrays`, or the :class:`Target` constructor); mesh files (STL/OBJ/PLY) are read by
+:func:`ionshepherd.io.meshes.load_mesh`, which builds the Target from the file's arrays.
 
 Conventions: a cylinder's axis is body ``x`` (the convention that reproduces seed 001's example,
 see :mod:`ionshepherd.frames`); a plate lies in the body ``x-y`` plane with its normal along ``z``.
@@ -13,15 +13,13 @@ see :mod:`ionshepherd.frames`); a plate lies in the body ``x-y`` plane with its 
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
 from ..errors import GeometryError, InputError
 
-__all__ = ["Target", "cylinder", "box", "sphere", "plate", "load_mesh", "from_arrays"]
+__all__ = ["Target", "cylinder", "box", "sphere", "plate", "from_arrays"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -229,62 +227,6 @@ def plate(size_m, name: str = "plate") -> Target:
 def from_arrays(vertices_m, faces, name: str = "mesh", closed: bool = True) -> Target:
     """A validated target from vertex and face arrays."""
     return Target(vertices_m, faces, name, closed).validate()
-
-
-def load_mesh(path: str | os.PathLike, scale: float = 1.0, recenter: bool = False, allow_open: bool = False) -> Target:
-    """Read a triangle mesh from an STL, OBJ or PLY file (through trimesh).
-
-    Parameters
-    ----------
-    path : path-like
-        Mesh file.  Units are taken as metres times ``scale``.
-    scale : float
-        Factor applied to the coordinates (0.001 for a file in millimetres).
-    recenter : bool
-        Move the mesh so that its uniform-density centroid is the origin.  By default the file's
-        origin is kept as the centre of mass.
-    allow_open : bool
-        Accept an open surface (lit on both sides) instead of refusing it.
-
-    Raises
-    ------
-    GeometryError
-        Unreadable file, no triangles, NaN coordinates, degenerate faces, an open mesh.
-    """
-    import trimesh
-
-    p = Path(path)
-    if not p.exists():
-        raise GeometryError("target.file", f"{str(p)!r} not found", "the path of an STL, OBJ or PLY file")
-    if p.is_dir():
-        raise GeometryError("target.file", f"{str(p)!r} is a folder", "the path of an STL, OBJ or PLY file")
-    try:
-        # unprocessed first: trimesh's processing silently drops NaN vertices, which must be an error
-        raw = trimesh.load(str(p), force="mesh", process=False)
-    except Exception as exc:  # trimesh raises many types for corrupt files
-        raise GeometryError("target.file", f"cannot read {str(p)!r} as a mesh ({type(exc).__name__}: {exc})",
-                            "a valid STL, OBJ or PLY file") from None
-    if not isinstance(raw, trimesh.Trimesh) or len(raw.faces) == 0:
-        raise GeometryError("target.file", f"{str(p)!r} contains no triangles", "a triangle mesh")
-    v = np.asarray(raw.vertices, dtype=float)
-    if not np.all(np.isfinite(v)):
-        bad = int(np.flatnonzero(~np.all(np.isfinite(v), axis=1))[0])
-        raise GeometryError("target.file", f"{str(p)!r}: vertex {bad} has NaN or infinite coordinates",
-                            "a mesh with finite coordinates")
-    mesh = trimesh.Trimesh(vertices=v, faces=np.asarray(raw.faces), process=True)  # merge duplicate vertices
-    closed = bool(mesh.is_watertight)
-    if not closed and not allow_open:
-        raise GeometryError("target.file", f"{str(p)!r} is not a closed (watertight) mesh",
-                            "repair it, or set allow_open = true to treat it as a surface lit on both sides")
-    tgt = Target(np.asarray(mesh.vertices), np.asarray(mesh.faces), p.stem, closed, {"shape": "mesh", "file": str(p)})
-    if scale != 1.0:
-        tgt = tgt.scaled(scale)
-    if closed and tgt.volume_m3 < 0:  # consistently wound inwards: turn it outwards
-        tgt = Target(tgt.vertices_m, tgt.faces[:, ::-1], tgt.name, True, tgt.meta)
-    tgt.validate()
-    if recenter:
-        tgt = tgt.recentred()
-    return tgt
 
 
 def _orient_outward(t: Target) -> Target:

@@ -31,7 +31,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..beam.camera import render, write_png
+    from ..beam.camera import render
+    from ..io.images import write_png
     from ..io.camera_scenario import load_render_scenario
 
     out = Path(args.output)
@@ -67,7 +68,8 @@ def run_force_image(args: argparse.Namespace) -> int:
     import warnings
     from dataclasses import replace
 
-    from ..beam.camera import ImageContourWarning, force_from_image, read_image
+    from ..beam.camera import ImageContourWarning, force_from_image
+    from ..io.images import read_image
     from ..io.camera_scenario import load_image_force_scenario
 
     if getattr(args, "contour", None):

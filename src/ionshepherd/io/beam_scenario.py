@@ -17,6 +17,7 @@ from ..beam.force.surface import QUADRATURES, SHADOWING_MODES
 from ..beam.plume import PLUME_MODELS, Plume, profile_C_from_flux_fraction
 from ..beam.projection import CONTOUR_KINDS, Pose
 from ..beam import targets as _targets
+from .meshes import load_mesh
 from ..errors import InputError, ScenarioError
 from ..frames import KRYLOV_CONVENTIONS, check_rotation_matrix, krylov_matrices
 from .scenario import Scenario, Section
@@ -115,7 +116,7 @@ def target_from_table(t: Section) -> _targets.Target:
                      t.float("diameter_end_m", unit="m", positive=True), t.int("segments", 64, min=3),
                      t.bool("closed", True), name=name)
     path = t.path("file")
-    return _wrap(t, "file", _targets.load_mesh, path, scale=t.float("scale", 1.0, positive=True),
+    return _wrap(t, "file", load_mesh, path, scale=t.float("scale", 1.0, positive=True),
                  recenter=t.bool("recenter", False), allow_open=t.bool("allow_open", False))
 
 

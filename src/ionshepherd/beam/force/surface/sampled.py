@@ -86,7 +86,6 @@ def _sampled_shadowing(P, target, pose, plume, cand, integrand, tolerance, base_
         return test(pts.reshape(-1, 3), np.repeat(o, 4)).reshape(-1, 4)
 
     st = samples(bary, owner)
-    uni = np.all(st == st[:, :1], axis=1)
     # face-level check: a uniform facet whose edge neighbour is uniform with the other status is refined too
     face_any = np.zeros(len(target.faces), dtype=bool)
     face_all = np.ones(len(target.faces), dtype=bool)
