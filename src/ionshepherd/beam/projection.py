@@ -53,6 +53,11 @@ class Pose:
         object.__setattr__(self, "position_m", b)
         object.__setattr__(self, "rotation", check_rotation_matrix(self.rotation, "pose.rotation_matrix"))
 
+    def __repr__(self) -> str:
+        c = float(np.clip((np.trace(self.rotation) - 1.0) / 2.0, -1.0, 1.0))
+        b = ", ".join(f"{float(v):.4g}" for v in self.position_m)
+        return f"Pose(position_m=[{b}], rotation {np.degrees(np.arccos(c)):.4g} deg)"
+
     @classmethod
     def from_krylov(cls, position_m, krylov_deg, convention: str = "seed-example") -> "Pose":
         """A pose from the centre of mass and Krylov angles ``[phi, theta, psi]`` in degrees."""

@@ -61,6 +61,10 @@ class Target:
         object.__setattr__(self, "vertices_m", v)
         object.__setattr__(self, "faces", f)
 
+    def __repr__(self) -> str:
+        return (f"Target({self.name!r}, {len(self.vertices_m)} vertices, {len(self.faces)} faces, "
+                f"{'closed' if self.closed else 'open'}, extent {self.extent_m:.4g} m)")
+
     # -- geometry -----------------------------------------------------------------------------
     @property
     def triangles_m(self) -> np.ndarray:

@@ -138,6 +138,12 @@ class ImageContour:
     filled_holes: int = 0
     dropped_area_px: float = 0.0
 
+    def __repr__(self) -> str:
+        return (f"ImageContour(level {self.level:.4g}, {self.blobs} blob(s), {self.holes} hole(s), "
+                f"{sum(len(r) - 1 for r in self.rings_px)} points, area {float(self.plane.area):.4g} m^2 at "
+                f"f = {self.projection_distance_m:.4g} m, {'corrected' if self.corrected else 'uncorrected'}"
+                f"{', touches the border' if self.touches_border else ''})")
+
     def as_dict(self) -> dict:
         return {"threshold_level": self.level, "corrected": self.corrected, "z0_m": self.z0_m,
                 "blobs": self.blobs, "holes": self.holes, "touches_border": self.touches_border,

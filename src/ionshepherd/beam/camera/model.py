@@ -144,6 +144,14 @@ class Camera:
         object.__setattr__(self, "offset_m", c)
         object.__setattr__(self, "misalignment_deg", m)
 
+    def __repr__(self) -> str:
+        c = ", ".join(f"{float(v):.4g}" for v in self.offset_m)
+        s = (f"Camera({self.pixels[0]} x {self.pixels[1]} px of {self.pixel_size_m * 1e6:.4g} um, "
+             f"f_c {self.focal_length_m * 1e3:.4g} mm, offset_m [{c}]")
+        if np.any(self.misalignment_deg):
+            s += ", misalignment_deg [" + ", ".join(f"{float(v):.4g}" for v in self.misalignment_deg) + "]"
+        return s + ")"
+
     # -- geometry -----------------------------------------------------------------------------
     @property
     def shape(self) -> tuple[int, int]:

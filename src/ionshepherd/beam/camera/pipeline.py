@@ -16,6 +16,10 @@ from .model import Camera, z0_from_lidar
 
 __all__ = ["PhotoForceResult", "force_from_image"]
 
+#: The force result's keys that :meth:`PhotoForceResult.as_dict` carries.
+_FORCE_KEYS = ("force_N", "torque_Nm", "intercepted_fraction", "method", "contour_area_m2", "projection_distance_m",
+               "diagnostics")
+
 
 @dataclass(frozen=True, eq=False)
 class PhotoForceResult:
@@ -43,6 +47,11 @@ class PhotoForceResult:
     center_of_mass_m: np.ndarray
     torque_is_estimate: bool = True
 
+    def __repr__(self) -> str:
+        F = ", ".join(f"{float(v):.4g}" for v in self.force_N)
+        return (f"PhotoForceResult(method={self.force.method!r}, force_N=[{F}], z0_m={self.z0_m:.4g}, "
+                f"torque_is_estimate={bool(self.torque_is_estimate)}, {self.contour.blobs} blob(s))")
+
     @property
     def force_N(self) -> np.ndarray:
         return self.force.force_N
@@ -52,7 +61,9 @@ class PhotoForceResult:
         return self.force.torque_Nm
 
     def as_dict(self) -> dict:
-        d = self.force.as_dict()
+        """JSON-friendly summary: the force's numbers, the contour's (:meth:`ImageContour.as_dict`) and the distance."""
+        f = self.force.as_dict()
+        d = {k: f[k] for k in _FORCE_KEYS}
         d.update(self.contour.as_dict())
         d["z0_m"] = self.z0_m
         d["torque_is_estimate"] = bool(self.torque_is_estimate)

@@ -48,6 +48,11 @@ class RenderedImage:
     engine: str
     settings: dict
 
+    def __repr__(self) -> str:
+        M, N = self.grey.shape
+        return (f"RenderedImage({N} x {M} px, covered {100 * float(self.coverage.mean()):.3g} %, "
+                f"{self.rays} rays, {self.engine})")
+
 
 def render(
     target: Target,
