@@ -9,8 +9,15 @@ import pytest
 
 from ionshepherd.beam import camera as cm
 from ionshepherd.beam import targets
-from ionshepherd.beam.force import METHODS, BatchForceResult, ForceResult, beam_force, beam_force_batch
-from ionshepherd.beam.force import force_from_contour, method_options
+from ionshepherd.beam.force import (
+    METHODS,
+    BatchForceResult,
+    ForceResult,
+    beam_force,
+    beam_force_batch,
+    force_from_contour,
+    method_options,
+)
 from ionshepherd.beam.plume import Plume
 from ionshepherd.beam.projection import Pose, target_contour
 from ionshepherd.errors import InputError

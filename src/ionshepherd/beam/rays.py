@@ -82,7 +82,7 @@ class RayEngine:
         if accelerated is not False:
             try:
                 module = _embree_module()
-            except Exception:  # ImportError, or embreex present but unusable
+            except Exception:  # noqa: BLE001 - ImportError, or embreex present but unusable
                 if accelerated:
                     raise InputError("ray_engine", "the accelerated engine (Embree, package embreex) is not installed",
                                      f"{FIX}, or the pure engine ('triangle' / accelerated=False)") from None
@@ -138,7 +138,7 @@ class RayEngine:
         return out
 
 
-_CACHE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def engine_for(target, *, accelerated: bool | None = None) -> RayEngine:

@@ -22,9 +22,19 @@ Physics reads and writes no files: PNG/JPEG files are read and written by :mod:`
 
 from __future__ import annotations
 
-from .contour import (AUTO_MIN_AREA_SHARE, CONTOUR_SOURCES, MANY_BLOBS, THRESHOLD_METHODS, ContourClippedWarning,
-                      ImageContour, ImageContourWarning, ManyBlobsWarning, extract_contour, resolve_min_area_px,
-                      threshold_level)
+from .contour import (
+                      AUTO_MIN_AREA_SHARE,
+                      CONTOUR_SOURCES,
+                      MANY_BLOBS,
+                      THRESHOLD_METHODS,
+                      ContourClippedWarning,
+                      ImageContour,
+                      ImageContourWarning,
+                      ManyBlobsWarning,
+                      extract_contour,
+                      resolve_min_area_px,
+                      threshold_level,
+)
 from .model import Camera, misalignment_matrix, sensor_to_plane, z0_from_lidar
 from .pipeline import PhotoForceResult, force_from_image
 from .render import RENDER_ENGINES, RenderedImage, render

@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import functools
 import inspect
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 from ...errors import InputError
 from ..plume import Plume
@@ -36,7 +37,7 @@ def method_options(method: str) -> tuple[str, ...]:
     return _options_of(_lookup(method))
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _options_of(fn) -> tuple[str, ...]:
     return tuple(n for n, p in inspect.signature(fn).parameters.items()
                  if p.kind is inspect.Parameter.KEYWORD_ONLY and n not in _COMMON)
