@@ -49,6 +49,12 @@ def beam_force_batch(
     projection_distance_m, concave_ratio, **method_options
         As in :func:`~ionshepherd.beam.force.beam_force`.
     """
+    if method == "contour":
+        check_conical(plume, "contour")
+        unknown = [k for k in method_options if k != "truncate_at_divergence"]
+        if unknown:
+            raise InputError(f"force.{unknown[0]}", "is not an option of the 'contour' method",
+                             "its options: truncate_at_divergence")
     B = np.asarray(positions_m, dtype=float).reshape(-1, 3)
     R = np.asarray(rotations, dtype=float).reshape(-1, 3, 3)
     if len(B) != len(R):
@@ -56,12 +62,6 @@ def beam_force_batch(
     if not (np.all(np.isfinite(B)) and np.all(np.isfinite(R))):
         raise InputError("poses", "contain NaN or infinity", "finite positions and rotations")
     f = float(projection_distance_m)
-    if method == "contour":
-        check_conical(plume, "contour")
-        unknown = [k for k in method_options if k != "truncate_at_divergence"]
-        if unknown:
-            raise InputError(f"force.{unknown[0]}", "is not an option of the 'contour' method",
-                             "its options: truncate_at_divergence")
     if method == "contour" and contour == "convex":
         F = _convex_contour_forces(target, B, R, plume, f, bool(method_options.get("truncate_at_divergence", False)))
         torque = np.cross(F, B)
