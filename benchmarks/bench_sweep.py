@@ -26,7 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ionshepherd.mission import sweep as S
+from ionshepherd import sweep as S
+from ionshepherd.sweep.evaluate import _base_force
 
 ROOT = Path(__file__).resolve().parents[1]
 ATTITUDE = ROOT / "examples" / "sweeps" / "attitude_map.toml"
@@ -46,7 +47,7 @@ def _plain_pose_loop(sw: S.Sweep) -> tuple[float, float]:
     from ionshepherd.beam.force import beam_force_batch
     from ionshepherd.frames import krylov_matrices
 
-    fs = S._base_force(sw)
+    fs = _base_force(sw)
     vals = [np.asarray(p.values, float) for p in sw.parameters]
     grid = np.stack(np.meshgrid(*vals, indexing="ij"), -1).reshape(-1, 3)
     t0, c0 = time.perf_counter(), time.process_time()

@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 from ionshepherd.cli import main
-from ionshepherd.mission import sweep as S
+from ionshepherd import sweep as S
+from ionshepherd.sweep.evaluate import _pose_only
 
 ROOT = Path(__file__).resolve().parents[2]
 EX = ROOT / "examples" / "sweeps"
@@ -164,7 +165,7 @@ def test_examples_load():
         sw = S.load_sweep(f)
         assert sw.n_cases > 0
     att = S.load_sweep(EX / "attitude_map.toml")
-    assert att.n_cases == 72 * 72 * 36 and S._pose_only(att)
+    assert att.n_cases == 72 * 72 * 36 and _pose_only(att)
 
 
 def test_attitude_map_half_turn_in_psi_is_the_other_half():
