@@ -88,3 +88,36 @@ def test_failed_case_error_names_the_case_and_the_sweep_parameter_that_set_the_k
     assert err.startswith("case 1 (target.segments = 20.11 from the sweep): ") and "[target] segments" in err
     whole = _sweep([{"key": "target", "values": [{"shape": "cylinder", "length_m": -1.0, "diameter_m": 2.0}]}])
     assert S.evaluate_batch(whole, [0])[0]["error"].startswith("case 0 (target = {")
+
+
+def test_cases_go_through_the_registry_only(monkeypatch):
+    """A case's result is ``registry.run_scenario(...).as_dict()``, JSON-finite; no command module is named."""
+    import ast
+
+    import ionshepherd.registry as registry
+
+    calls = []
+
+    class Result:
+        def __init__(self, d):
+            self.d = d
+
+        def as_dict(self):
+            return self.d
+
+    def fake(data, command, *, source=None, **options):
+        calls.append((command, source, options, data["compensator"]["area_m2"]))
+        return Result({"impulse_Ns": {"saved": np.float64(data["compensator"]["area_m2"])}, "nan": float("nan")})
+
+    monkeypatch.setattr(registry, "run_scenario", fake)
+    sw = _sweep([{"key": "compensator.area_m2", "values": [1.0, 2.0]}], command="budget", base=BUDGET,
+                outputs=["impulse_Ns.saved", "nan"])
+    rows = S.evaluate_batch(sw, [0, 1])
+    assert [r["out:impulse_Ns.saved"] for r in rows] == [1.0, 2.0] and rows[0]["out:nan"] is None
+    assert calls == [("budget", str(BUDGET), {}, 1.0), ("budget", str(BUDGET), {}, 2.0)]
+    # the sweep package imports neither a command module nor importlib
+    for p in sorted((ROOT / "src" / "ionshepherd" / "sweep").glob("*.py")):
+        tree = ast.parse(p.read_text())
+        mods = [n.module or "" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)]
+        mods += [a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names]
+        assert not [m for m in mods if "commands" in m.split(".") or m == "importlib"], p.name
