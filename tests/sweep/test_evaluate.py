@@ -121,3 +121,19 @@ def test_cases_go_through_the_registry_only(monkeypatch):
         mods = [n.module or "" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)]
         mods += [a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names]
         assert not [m for m in mods if "commands" in m.split(".") or m == "importlib"], p.name
+
+
+def test_a_campaign_that_stops_early_is_an_error_row(monkeypatch):
+    import ionshepherd.registry as registry
+
+    class Stopped:
+        complete = False
+
+        def as_dict(self):
+            return {"status": "shepherd out of propellant", "complete": False, "duration_days": 10.0}
+
+    monkeypatch.setattr(registry, "run_scenario", lambda data, command, **kw: Stopped())
+    sw = _sweep([{"key": "campaign.beam_efficiency", "values": [0.7]}], command="campaign",
+                base=ROOT / "examples" / "bombardelli2011.toml", outputs=["duration_days"])
+    (row,) = S.evaluate_batch(sw, [0])
+    assert row["status"] == "error" and "stopped before the end altitude (shepherd out of propellant)" in row["error"]

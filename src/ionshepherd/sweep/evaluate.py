@@ -61,12 +61,10 @@ def evaluate_scenario(command: str, data: dict, source: str | None = None, **opt
     if command not in COMMANDS:
         raise IonShepherdError(f"unknown command {command!r}; one of {', '.join(COMMANDS)}")
     res = run_scenario(data, command, source=source, **options)
-    if command == "campaign" and getattr(res, "complete", True) is False:
-        status = getattr(res, "status", None)
-        if status is None and hasattr(res, "summary"):
-            status = res.summary().get("status")
-        raise IonShepherdError(f"campaign: stopped before the end altitude ({status})")
-    return finite_json(res.as_dict())
+    d = res.as_dict()
+    if command == "campaign" and not getattr(res, "complete", d.get("complete", True)):
+        raise IonShepherdError(f"campaign: stopped before the end altitude ({d.get('status')})")
+    return finite_json(d)
 
 
 # --------------------------------------------------------------------------------------------------
