@@ -26,8 +26,8 @@ import numpy as np
 
 from ..errors import IonShepherdError
 from .cases import camera_noise_seed, case_parameters, case_rng, case_scenario, draw, grid_index
-from .keys import finite_json, format_path, get_path, parse_key, to_python
-from .spec import COMMANDS, Sweep, _is_num
+from .keys import finite_json, format_path, get_path, is_number, parse_key, to_python
+from .spec import COMMANDS, Sweep
 from .store import output_column, output_type, param_column
 
 __all__ = ["evaluate_scenario", "evaluate_batch", "evaluate_batch_table", "rows_to_table", "STATUS_OK", "STATUS_ERROR"]
@@ -128,7 +128,7 @@ def _pose_arrays(sweep: Sweep, ids: np.ndarray, fs) -> tuple[np.ndarray, np.ndar
         if p.is_random:
             vals: Any = draws[p.key]
         else:
-            vals = [p.values[int(i)] for i in gidx[gi]] if not all(_is_num(v) for v in p.values) else \
+            vals = [p.values[int(i)] for i in gidx[gi]] if not all(is_number(v) for v in p.values) else \
                 np.asarray(p.values, dtype=float)[gidx[gi]]
             gi += 1
         pcols[p.key] = vals

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..errors import IonShepherdError
 
-__all__ = ["parse_key", "get_path", "set_path", "format_path", "to_python", "finite_json"]
+__all__ = ["parse_key", "get_path", "set_path", "format_path", "to_python", "finite_json", "is_number"]
 
 _SEGMENT = re.compile(r"^([A-Za-z_][A-Za-z0-9_\-]*)((?:\[\d+\])*)$")
 
@@ -140,3 +140,8 @@ def finite_json(obj: Any) -> Any:
     if isinstance(obj, (float, np.floating)):
         return float(obj) if math.isfinite(obj) else None
     return to_python(obj)
+
+
+def is_number(x: Any) -> bool:
+    """A finite int or float (not a bool)."""
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)

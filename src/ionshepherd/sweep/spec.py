@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ScenarioError
-from .keys import get_path, parse_key, to_python
+from .keys import get_path, is_number, parse_key, to_python
 
 __all__ = ["COMMANDS", "DISTRIBUTIONS", "MODES", "SWEEP_KEYS", "PARAMETER_KEYS", "DEFAULT_OUTPUTS", "DEFAULT_BATCH",
            "Parameter", "Sweep", "load_sweep", "sweep_from_dict", "known_keys"]
@@ -365,13 +365,13 @@ def _parameter(t, command: str, base: dict) -> Parameter:
             values = tuple(to_python(v) for v in vals)
         elif kind == "linspace":
             a = t.raw("linspace")
-            if (not isinstance(a, list) or len(a) != 3 or not all(_is_num(x) for x in a)
+            if (not isinstance(a, list) or len(a) != 3 or not all(is_number(x) for x in a)
                     or not float(a[2]).is_integer() or a[2] < 1):
                 raise t.error("linspace", f"got {a!r}", "[start, stop, num] with num an integer >= 1")
             values = tuple(float(v) for v in np.linspace(float(a[0]), float(a[1]), int(a[2])))
         else:
             a = t.raw("arange")
-            if not isinstance(a, list) or len(a) != 3 or not all(_is_num(x) for x in a) or a[2] == 0:
+            if not isinstance(a, list) or len(a) != 3 or not all(is_number(x) for x in a) or a[2] == 0:
                 raise t.error("arange", f"got {a!r}", "[start, stop, step] with step != 0 (stop excluded)")
             n = int(math.ceil((a[1] - a[0]) / a[2] - 1e-12))
             if n < 1:
@@ -403,7 +403,7 @@ def _parameter(t, command: str, base: dict) -> Parameter:
             args[k] = 1.0
             continue
         v = t.raw(k)
-        ok = _is_num(v) or (isinstance(v, list) and v and all(_is_num(x) for x in v))
+        ok = is_number(v) or (isinstance(v, list) and v and all(is_number(x) for x in v))
         if not ok:
             raise t.error(k, f"got {v!r}", "a number, or a list of numbers (one per component)")
         args[k] = [float(x) for x in v] if isinstance(v, list) else float(v)
@@ -430,9 +430,3 @@ def _parameter(t, command: str, base: dict) -> Parameter:
             raise t.error("key", f"vector draws of {p.size()} components for a base value of shape {np.shape(old)}",
                           "arguments with one component per element of the base value, or scalars")
     return p
-
-
-def _is_num(x) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
-
-

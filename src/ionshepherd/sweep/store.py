@@ -17,8 +17,8 @@ from pathlib import Path
 from typing import Sequence
 
 from ..errors import IonShepherdError
-from .keys import parse_key, to_python
-from .spec import Parameter, Sweep, _is_num
+from .keys import is_number, parse_key, to_python
+from .spec import Parameter, Sweep
 
 __all__ = ["SweepStore", "read_store", "output_kind", "param_kind", "param_column", "output_column", "output_type",
            "finish_table"]
@@ -162,7 +162,7 @@ def param_kind(p: Parameter) -> str:
     ``"float"`` (float64), ``"string"``, or ``"json"`` (JSON text)."""
     if p.values is None:  # random: a number, or a list of numbers (as JSON text)
         return "json" if p.size() > 1 or any(isinstance(a, list) for a in p.args.values()) else "float"
-    if all(_is_num(v) or (isinstance(v, float) and not math.isfinite(v)) for v in p.values):
+    if all(is_number(v) or (isinstance(v, float) and not math.isfinite(v)) for v in p.values):
         return "float"
     if all(isinstance(v, str) for v in p.values):
         return "string"
