@@ -3,17 +3,89 @@
 The ion beam shepherd de-orbits a piece of space debris without touching it, by aiming the plume of
 an ion thruster at it.  This package computes the force the plume transmits to the debris (seed 001:
 Alpatov et al., the central-projection method), and the relative motion, compensation and propellant
-budgets of the shepherd-debris pair in low orbit (seed 000: Fokov, Khoroshylov, Svorobin 2021).
+budgets of the shepherd-debris pair in low orbit (seed 000: Fokov, Khoroshylov, Svorobin 2021), and
+joins them in a whole de-orbit campaign.
 
-Sub-packages
-------------
-beam      the plume, the targets, the projection and the force methods (seed 001)
-orbit     atmosphere, relative motion, control, simulation (seed 000)
-mission   budgets, campaigns and sweeps (the two together)
-io        scenario files, reports, plots
-reproduce every table and figure of the seeds, with the published values side by side
+The public face
+---------------
+============================  ======================================================================
+``Plume``                      the thruster's far-field plume (seed 001, eqs. 3-7)
+``Target``                     a rigid target as a triangle mesh (``ionshepherd.beam.targets`` builds
+                               cylinders, boxes, spheres, plates; ``ionshepherd.io.meshes`` reads files)
+``Pose``                       a target's centre of mass and attitude in the thruster frame
+``beam_force``                 force and torque of the beam on a target (methods grid, contour, surface)
+``beam_force_batch``           the same for many poses at once
+``BudgetCase``                 seed 000's compensator and impulse budget inputs
+``compute_budget``             ... and the budget (Table 1, I_Sigma, the profile over altitude)
+``PairModel``, ``Controller``  the shepherd-debris pair and its control (seed 000, eqs. 1-7)
+``SimulationSettings``         how long and how finely to integrate
+``simulate``                   the relative motion with the linearised equations
+``CampaignCase``               a whole de-orbit campaign's inputs
+``run_campaign``               ... and the campaign (averaged or resolved)
+``load_scenario``              read a TOML scenario file
+``run_scenario``               one scenario file (or dict) through one command: the result object whose
+                               ``as_dict()`` is what ``ionshepherd COMMAND FILE --json`` prints
+``IonShepherdError``           the base of every error raised on purpose (``InputError``, ``ScenarioError``)
+============================  ======================================================================
+
+Sub-packages: ``beam`` (seed 001), ``orbit`` (seed 000), ``mission`` (the two together), ``io``
+(scenario files, figures, results), ``sweep`` (parametric sweeps on Dask), ``reproduce`` (the report);
+``docs/architecture.md`` maps every equation of both seeds to its function.  The names above are
+imported on first use, so ``import ionshepherd`` stays light.
 """
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
 
 from ._version import __version__
 
-__all__ = ["__version__"]
+#: Public name -> the module that defines it.
+_PUBLIC = {
+    "Plume": "ionshepherd.beam.plume",
+    "Target": "ionshepherd.beam.targets",
+    "Pose": "ionshepherd.beam.projection",
+    "beam_force": "ionshepherd.beam.force",
+    "beam_force_batch": "ionshepherd.beam.force",
+    "BudgetCase": "ionshepherd.mission.budget",
+    "compute_budget": "ionshepherd.mission.budget",
+    "PairModel": "ionshepherd.orbit.pair",
+    "Controller": "ionshepherd.orbit.pair",
+    "SimulationSettings": "ionshepherd.orbit.simulate",
+    "simulate": "ionshepherd.orbit.simulate",
+    "CampaignCase": "ionshepherd.mission.campaign",
+    "run_campaign": "ionshepherd.mission.campaign",
+    "load_scenario": "ionshepherd.io.scenario",
+    "run_scenario": "ionshepherd.registry",
+    "IonShepherdError": "ionshepherd.errors",
+}
+
+__all__ = ["__version__", *_PUBLIC]
+
+
+def __getattr__(name: str) -> Any:
+    module = _PUBLIC.get(name)
+    if module is None:
+        raise AttributeError(f"module 'ionshepherd' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+
+
+if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs
+    from .beam.force import beam_force, beam_force_batch
+    from .beam.plume import Plume
+    from .beam.projection import Pose
+    from .beam.targets import Target
+    from .errors import IonShepherdError
+    from .io.scenario import load_scenario
+    from .mission.budget import BudgetCase, compute_budget
+    from .mission.campaign import CampaignCase, run_campaign
+    from .orbit.pair import Controller, PairModel
+    from .orbit.simulate import SimulationSettings, simulate
+    from .registry import run_scenario

@@ -179,6 +179,41 @@ class SimulationResult:
     nfev: int = 0
     beam_force_N: np.ndarray | None = None
 
+    def __repr__(self) -> str:
+        n = len(self.impulse_per_orbit_Ns)
+        amp = ", ".join(f"{v:.4g}" for v in self.steady_amplitude_m)
+        stop = f", stopped by {self.event!r} at {self.event_time_s:.1f} s" if self.event else ""
+        return (f"SimulationResult({len(self.times_s)} samples over {self.times_s[-1] / self.period_s:.2f} periods "
+                f"({n} complete), steady amplitude [{amp}] m, total impulse {self.total_impulse_Ns:.4g} N s{stop})")
+
+    def to_dataframe(self):
+        """The sampled series as a pandas DataFrame, one row per sample, units in the column names.
+
+        Columns: ``time_s``, ``true_anomaly_rad``, ``x_m, y_m, z_m`` (L), ``vx_m_s, vy_m_s, vz_m_s`` (L'),
+        ``offset_{x,y,z}_m`` (L - L_n), ``control_force_{x,y,z}_N``, ``compensation_force_y_N``,
+        ``disturbance_{x,y,z}_m_s2`` and ``beam_force_{x,y,z}_N``.  pandas is imported here (the
+        ``sweep`` extra).
+        """
+        import pandas as pd
+
+        cols: dict[str, Any] = {"time_s": self.times_s, "true_anomaly_rad": self.true_anomaly_rad}
+        off = self.offsets_m
+        for i, c in enumerate("xyz"):
+            cols[f"{c}_m"] = self.states[:, i]
+        for i, c in enumerate("xyz"):
+            cols[f"v{c}_m_s"] = self.states[:, 3 + i]
+        for i, c in enumerate("xyz"):
+            cols[f"offset_{c}_m"] = off[:, i]
+        for i, c in enumerate("xyz"):
+            cols[f"control_force_{c}_N"] = self.control_force_N[:, i]
+        cols["compensation_force_y_N"] = self.compensation_force_N[:, 1]
+        for i, c in enumerate("xyz"):
+            cols[f"disturbance_{c}_m_s2"] = self.disturbance_m_s2[:, i]
+        if self.beam_force_N is not None:
+            for i, c in enumerate("xyz"):
+                cols[f"beam_force_{c}_N"] = self.beam_force_N[:, i]
+        return pd.DataFrame(cols)
+
     @property
     def offsets_m(self) -> np.ndarray:
         """L - L_nominal, (N, 3), m."""

@@ -78,6 +78,29 @@ class BudgetProfile:
     impulse_per_orbit_with_Ns: np.ndarray
     impulse_per_orbit_without_Ns: np.ndarray
 
+    def __repr__(self) -> str:
+        h = self.altitude_m
+        return f"BudgetProfile({len(h)} altitudes, {h.min() / 1e3:g}-{h.max() / 1e3:g} km)"
+
+    def to_dataframe(self):
+        """The profile as a pandas DataFrame, one row per altitude, units in the column names
+        (``altitude_m``, ``density_kg_m3``, ``compensation_force_N``, ..., ``omega0_rad_s``, ``amplitude_m``,
+        ``impulse_per_orbit_Ns``; ``*_without`` for the case without the compensator)."""
+        import pandas as pd
+
+        cw, co = self.choice_with, self.choice_without
+        return pd.DataFrame({
+            "altitude_m": self.altitude_m, "radius_m": self.radius_m, "density_kg_m3": self.density_kg_m3,
+            "compensation_force_N": self.compensation_force_N, "compensator_force_N": self.compensator_force_N,
+            "thrust_without_N": self.thrust_without_N, "thrust_with_N": self.thrust_with_N, "k_ec": self.k_ec,
+            "k_ac": self.k_ac, "plate_angle_rad": self.plate_angle_rad, "shepherd_area_m2": self.shepherd_area_m2,
+            "omega_rad_s": self.omega_rad_s, "phi_m_s2": self.phi_with_m_s2, "phi_without_m_s2": self.phi_without_m_s2,
+            "omega0_rad_s": cw.omega0_rad_s, "omega0_without_rad_s": co.omega0_rad_s, "amplitude_m": cw.amplitude_m,
+            "amplitude_without_m": co.amplitude_m, "damping_time_s": cw.damping_time_s,
+            "impulse_per_orbit_Ns": self.impulse_per_orbit_with_Ns,
+            "impulse_per_orbit_without_Ns": self.impulse_per_orbit_without_Ns,
+        })
+
 
 @dataclass(frozen=True)
 class InPlaneBudget:
@@ -142,6 +165,10 @@ class BudgetResult:
         return (f"BudgetResult(W without {ip.impulse_without_Ns / 1e3:.4g} kN s, with {ip.impulse_with_Ns / 1e3:.4g} kN s, "
                 f"saved {ip.impulse_saved_Ns / 1e3:.4g} kN s; out-of-plane extra {op.impulse_extra_Ns / 1e3:.4g} kN s; "
                 f"{len(self.profile.altitude_m)} altitudes)")
+
+    def to_dataframe(self):
+        """The profile over altitude as a pandas DataFrame (:meth:`BudgetProfile.to_dataframe`)."""
+        return self.profile.to_dataframe()
 
     def as_dict(self) -> dict:
         """Plain-JSON summary: what ``ionshepherd budget FILE --json`` prints (schema in ``docs/scenario.md``)."""

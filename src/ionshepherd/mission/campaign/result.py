@@ -13,6 +13,16 @@ from .state import CampaignState
 
 __all__ = ["CampaignResult", "WindowComparison"]
 
+_UNITS = ("_m", "_rad_s", "_m_s", "_N", "_Ns")
+
+
+def _split_unit(name: str) -> tuple[str, str]:
+    """``"offset_max_m"`` -> (``"offset_max"``, ``"_m"``): a column name's unit suffix, to put the component before it."""
+    for u in sorted(_UNITS, key=len, reverse=True):
+        if name.endswith(u):
+            return name[: -len(u)], u
+    return name, ""
+
 
 @dataclass
 class CampaignResult:
@@ -51,6 +61,28 @@ class CampaignResult:
     state: CampaignState
     history: dict[str, np.ndarray]
     nfev: int = 0
+
+    def to_dataframe(self):
+        """The history as a pandas DataFrame, one row per segment end (and t = 0), units in the column names.
+
+        Scalar entries keep their names (``time_s``, ``altitude_m``, ``main_Ns``, ``k_ac``, ...); vector
+        entries are split per component: ``offset_max_m`` becomes ``offset_max_x_m``, ``offset_max_y_m``,
+        ``offset_max_z_m``, ``body_rate_rad_s`` becomes ``body_rate_x_rad_s``..., ``quaternion`` becomes
+        ``quaternion_w``, ``quaternion_x``, ...
+        """
+        import pandas as pd
+
+        cols: dict[str, Any] = {}
+        for k, v in self.history.items():
+            v = np.asarray(v, dtype=float)
+            if v.ndim == 1:
+                cols[k] = v
+                continue
+            names = "wxyz" if k == "quaternion" else "xyz"
+            stem, unit = (k, "") if k == "quaternion" else _split_unit(k)
+            for j in range(v.shape[1]):
+                cols[f"{stem}_{names[j]}{unit}"] = v[:, j]
+        return pd.DataFrame(cols)
 
     @property
     def paused(self) -> bool:
