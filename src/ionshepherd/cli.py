@@ -9,17 +9,29 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import importlib.metadata
 import platform
 import sys
 
 from . import __version__
 from .errors import IonShepherdError
 
-__all__ = ["main", "versions_text"]
+__all__ = ["COMMANDS", "main", "build_parser", "versions_text"]
 
-#: Sub-command modules under ``ionshepherd.commands``, in the order ``--help`` lists them.
-COMMANDS = ["force", "render", "budget", "simulate", "campaign", "reproduce", "sweep"]
+#: The sub-commands, in the order ``--help`` lists them: ``{name: (module, help)}``, the module under
+#: ``ionshepherd.commands`` that registers the sub-command with ``add_parser(subparsers)``.  Only the
+#: module of the command being run is imported: ``--version`` and ``--help`` import none of them
+#: (``help`` is the line ``--help`` shows; tests/test_layers.py checks it is the module's own).
+COMMANDS: dict[str, tuple[str, str]] = {
+    "force": ("force", "force and torque of the beam on a target (seed 001)"),
+    "render": ("render", "synthetic camera photo of a scenario's target (seed 001, eqs. 15-17)"),
+    "budget": ("budget", "compensator, thruster and out-of-plane impulse budgets (seed 000)"),
+    "simulate": ("simulate", "simulate the relative motion of the shepherd and the debris (seed 000)"),
+    "campaign": ("campaign", "the whole de-orbit campaign: orbit decay, thrusters, compensator, attitude"),
+    "reproduce": ("reproduce", "regenerate the seeds' tables and figures with the published values"),
+    "sweep": ("sweep", "parametric sweep or Monte Carlo of a scenario, on a local or remote Dask cluster"),
+    "sweep-plot": ("sweep", "summary plots of a sweep store"),
+    "examples": ("examples", "copy the example scenarios into a folder (or --list them)"),
+}
 
 _DEPENDENCIES = [
     "numpy", "scipy", "shapely", "trimesh", "embreex", "rtree", "scikit-image", "pillow",
@@ -29,6 +41,8 @@ _DEPENDENCIES = [
 
 def versions_text() -> str:
     """The versions of ionshepherd, Python and every (optional) dependency, one per line."""
+    import importlib.metadata
+
     lines = [f"ionshepherd {__version__}", f"python {platform.python_version()} ({sys.executable})"]
     for name in _DEPENDENCIES:
         try:
@@ -48,22 +62,45 @@ class _VersionAction(argparse.Action):
         parser.exit()
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The ``ionshepherd`` parser, with the full sub-parser of ``command`` only.
+
+    The other sub-commands are placeholders that carry the help line of :data:`COMMANDS`, enough
+    for ``--help`` and for argparse's "invalid choice" message; ``command=None`` imports no command
+    module at all.  An unknown ``command`` is left to argparse to refuse.
+    """
     parser = argparse.ArgumentParser(
         prog="ionshepherd",
         description="Ion beam shepherd toolkit: plume force on debris, relative motion, budgets.",
     )
     parser.add_argument("--version", action=_VersionAction)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name in COMMANDS:
-        module = importlib.import_module(f".commands.{name}", __package__)
-        module.add_parser(sub)
+    loaded = None
+    if command in COMMANDS:
+        loaded = COMMANDS[command][0]
+    for name, (module_name, help_text) in COMMANDS.items():
+        if module_name != loaded:
+            sub.add_parser(name, help=help_text, add_help=False)
+        elif name not in sub.choices:  # the module registers all its commands (sweep, sweep-plot) at once
+            importlib.import_module(f".commands.{module_name}", __package__).add_parser(sub)
     return parser
+
+
+def _command_name(argv: list[str]) -> str | None:
+    """The sub-command named in ``argv``: the first word that is not an option (the top level has
+    only ``--version`` and ``--help``, neither takes a value)."""
+    for arg in argv:
+        if arg == "--":
+            return None
+        if not arg.startswith("-"):
+            return arg
+    return None
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line with ``argv`` (default ``sys.argv[1:]``) and return the exit code."""
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(_command_name(argv))
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()

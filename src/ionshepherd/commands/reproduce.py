@@ -3,16 +3,24 @@
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
 import time
-from pathlib import Path
 
 from ..io.atomic import prepare_output_dir
 from ..io.report import write_report
+from ..reproduce import campaign, seed000_budget, seed000_relative, seed001, seed001_camera, seed001_surface
 
-#: Report parts, one module each under ``ionshepherd.reproduce``, each with ``build(out_dir, quick)``.
-PARTS = ["seed001", "seed001_camera", "seed001_surface", "seed000_budget", "seed000_relative", "campaign"]
+#: Report parts in report order, one module each under ``ionshepherd.reproduce``, each with
+#: ``build(out_dir, quick)`` returning its report sections.
+PART_MODULES = {
+    "seed001": seed001,
+    "seed001_camera": seed001_camera,
+    "seed001_surface": seed001_surface,
+    "seed000_budget": seed000_budget,
+    "seed000_relative": seed000_relative,
+    "campaign": campaign,
+}
+PARTS = list(PART_MODULES)
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -28,8 +36,7 @@ def run(args: argparse.Namespace) -> int:
     sections = []
     for name in args.only or PARTS:
         t0 = time.perf_counter()
-        module = importlib.import_module(f"..reproduce.{name}", __package__)
-        sections.extend(module.build(out, quick=args.quick))
+        sections.extend(PART_MODULES[name].build(out, quick=args.quick))
         print(f"reproduce: {name} done in {time.perf_counter() - t0:.1f} s", file=sys.stderr)
     from .. import __version__
 

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..commands.campaign import campaign_from_scenario, plot_campaign
+from ..io.examples import examples_root
 from ..io.report import Comparison, Figure, ReportSection, Table
 from ..io.scenario import load_scenario
 from ..mission import budget as _budget
@@ -22,7 +23,7 @@ from ..mission.campaign import edelbaum_delta_v_m_s, run_campaign, run_windows, 
 
 __all__ = ["build", "BOMBARDELLI2011", "EXAMPLES"]
 
-EXAMPLES = Path(__file__).resolve().parents[3] / "examples"
+EXAMPLES = examples_root()  # the packaged examples (io/examples.py), from any folder
 SRC_B = "Bombardelli & Pelaez 2011, JGCD 34(3), reference case"
 #: Published: Delta-v (m/s), duration (days), compensation thrust (N).
 BOMBARDELLI2011 = {"delta_v_m_s": 375.6, "days": 310.5, "compensation_N": 0.1042}

@@ -18,10 +18,11 @@ from ..beam.force import beam_force
 from ..beam.plume import Plume
 from ..beam.projection import Pose
 from ..io.beam_scenario import load_force_scenario
+from ..io.examples import examples_root
 from ..io.report import Figure, ReportSection, Table
 from ..io.scenario import load_scenario
 
-EXAMPLES = Path(__file__).resolve().parents[3] / "examples"
+EXAMPLES = examples_root()  # the packaged examples (io/examples.py), from any folder
 
 
 def _rel(a, b) -> float:
