@@ -2,10 +2,15 @@
 """Set up the project's virtual environment and run its main jobs, with nothing but Python >= 3.11.
 
     python3 tasks.py reproduce [ARGS...]   # create .venv, install, run `ionshepherd reproduce ARGS`
-    python3 tasks.py test [PYTEST ARGS...] # create .venv, install, run the whole test suite
+    python3 tasks.py test [PYTEST ARGS...] # create .venv, install, check the layers, run the whole test suite
+    python3 tasks.py wheelcheck            # build the wheel and run it from an empty folder
     python3 tasks.py bench [ARGS...]       # create .venv, install, run the benchmarks
     python3 tasks.py setup                 # only create .venv and install
     python3 tasks.py lock                  # rewrite requirements/lock.txt from the current .venv
+
+``test`` runs ``lint-imports`` first (the layer contracts of ``pyproject.toml``: a broken one fails
+the run before any test), then pytest on two processes (pytest-xdist, ``-n 2``; a later ``-n N`` in
+the arguments wins).
 
 The environment is installed from ``requirements/lock.txt`` (exact pins, so a fresh machine resolves
 the same versions) and the package itself in editable mode without dependencies.  A stamp file
@@ -16,9 +21,12 @@ from __future__ import annotations
 
 import hashlib
 import os
+import shutil
 import subprocess
 import sys
+import tempfile
 import venv
+import zipfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent
@@ -32,9 +40,9 @@ def _bin(name: str) -> Path:
     return VENV / sub / name
 
 
-def _run(cmd: list[str | os.PathLike]) -> int:
+def _run(cmd: list[str | os.PathLike], cwd: Path = ROOT, env: dict[str, str] | None = None) -> int:
     print("+", " ".join(str(c) for c in cmd), flush=True)
-    return subprocess.call([str(c) for c in cmd], cwd=ROOT)
+    return subprocess.call([str(c) for c in cmd], cwd=cwd, env=env)
 
 
 def _norm(name: str) -> str:
@@ -81,7 +89,7 @@ def main(argv: list[str]) -> int:
     if not argv or argv[0] in {"-h", "--help", "help"}:
         print(__doc__)
         return 0
-    if argv[0] not in {"reproduce", "test", "bench", "lock", "setup"}:
+    if argv[0] not in {"reproduce", "test", "wheelcheck", "bench", "lock", "setup"}:
         print(__doc__)
         print(f"unknown task {argv[0]!r}", file=sys.stderr)
         return 2
@@ -92,11 +100,21 @@ def main(argv: list[str]) -> int:
     if task == "reproduce":
         return _run([_bin("ionshepherd"), "reproduce", *rest])
     if task == "test":
-        return _run([_bin("python"), "-m", "pytest", *rest])
+        # --no-cache: no .import_linter_cache folder in the work tree (the check takes a fraction of a second)
+        code = _run([_bin("lint-imports"), "--no-cache"])
+        if code != 0:
+            print("the import contracts of pyproject.toml are broken (see above); no test was run", file=sys.stderr)
+            return code
+        return _run([_bin("python"), "-m", "pytest", "-n", "2", *rest])
+    if task == "wheelcheck":
+        return wheelcheck(rest)
     if task == "bench":
         return _run([_bin("python"), ROOT / "benchmarks" / "run.py", *rest])
     if task == "lock":
-        out = subprocess.check_output([str(_bin("python")), "-m", "pip", "freeze", "--all", "--exclude-editable"], text=True)
+        # `pip list --format=freeze`, not `pip freeze`: it writes `name==version` also for a package that
+        # was installed from a local wheel file (pip freeze writes `name @ file:///...`, useless elsewhere)
+        out = subprocess.check_output([str(_bin("python")), "-m", "pip", "list", "--disable-pip-version-check",
+                                       "--format=freeze", "--exclude-editable"], text=True)
         lines = [ln for ln in out.splitlines() if ln and not ln.lower().startswith(("ionshepherd", "pip=="))]
         markers = _extra_markers()
         lines = [f"{ln}; {markers[_norm(ln.split('==')[0])]}" if _norm(ln.split("==")[0]) in markers else ln
@@ -106,6 +124,63 @@ def main(argv: list[str]) -> int:
         print(f"wrote {LOCK} ({len(lines)} packages)")
         return 0
     return 1
+
+
+#: What the wheel must contain besides the code (paths inside the wheel).
+WHEEL_MUST_HOLD = ["ionshepherd/py.typed", "ionshepherd/examples/seed001_cylinder.toml",
+                   "ionshepherd/examples/sweeps/attitude_map.toml"]
+
+
+def wheelcheck(argv: list[str]) -> int:
+    """Build the wheel, install it into a temporary folder and run it from an empty folder.
+
+    The wheel must hold the LICENSE (``*.dist-info/licenses/LICENSE``), ``py.typed`` and every example
+    of ``src/ionshepherd/examples``; then, with only the wheel's copy of ionshepherd importable
+    (``PYTHONPATH``, the dependencies from .venv) and an empty working folder,
+    ``python -m ionshepherd examples ex`` and ``python -m ionshepherd reproduce --quick --out rep``
+    must succeed (``--only PART`` arguments are passed on to ``reproduce``).
+    """
+    py = _bin("python")
+    with tempfile.TemporaryDirectory(prefix="ionshepherd-wheelcheck-") as tmp:
+        tmp = Path(tmp)
+        dist, site, work = tmp / "dist", tmp / "site", tmp / "empty"
+        work.mkdir()
+        scratch_existed = (ROOT / "build").exists()
+        built = _run([py, "-m", "pip", "wheel", "--disable-pip-version-check", "-q", "--no-deps",
+                      "--no-build-isolation", ROOT, "-w", dist])
+        if not scratch_existed:
+            shutil.rmtree(ROOT / "build", ignore_errors=True)  # setuptools' scratch folder, made just now
+        if built != 0:
+            print("wheelcheck: the wheel did not build", file=sys.stderr)
+            return 1
+        (wheel,) = dist.glob("ionshepherd-*.whl")
+        names = set(zipfile.ZipFile(wheel).namelist())
+        examples = sorted(p.relative_to(ROOT / "src").as_posix() for p in (ROOT / "src" / "ionshepherd" / "examples").rglob("*")
+                          if p.is_file() and "__pycache__" not in p.parts)
+        missing = [n for n in WHEEL_MUST_HOLD + examples if n not in names]
+        if not any(n.endswith(".dist-info/licenses/LICENSE") for n in names):
+            missing.append("*.dist-info/licenses/LICENSE")
+        if missing:
+            print(f"wheelcheck: {wheel.name} lacks {', '.join(missing)}", file=sys.stderr)
+            return 1
+        print(f"wheelcheck: {wheel.name} holds LICENSE, py.typed and the {len(examples)} examples", flush=True)
+        if _run([py, "-m", "pip", "install", "--disable-pip-version-check", "-q", "--no-deps",
+                 "--target", site, wheel]) != 0:
+            return 1
+        env = {**os.environ, "PYTHONPATH": str(site)}
+        steps = [[py, "-m", "ionshepherd", "examples", "ex"],
+                 [py, "-m", "ionshepherd", "reproduce", "--quick", "--out", "rep", *argv]]
+        probe = [py, "-c", "import ionshepherd, sys; sys.exit(not ionshepherd.__file__.startswith(sys.argv[1]))", site]
+        for cmd in [probe, *steps]:
+            if _run(cmd, cwd=work, env=env) != 0:
+                print(f"wheelcheck: failed from an empty folder: {' '.join(map(str, cmd))}", file=sys.stderr)
+                return 1
+        for path in ("ex/seed001_cylinder.toml", "ex/sweeps/attitude_map.toml", "rep/report.html", "rep/comparisons.json"):
+            if not (work / path).is_file():
+                print(f"wheelcheck: {path} was not written", file=sys.stderr)
+                return 1
+    print("wheelcheck: ok", flush=True)
+    return 0
 
 
 if __name__ == "__main__":

@@ -1,0 +1,106 @@
+"""The whole ``ionshepherd reproduce --quick`` report against its committed reference, row by row.
+
+``reference/comparisons_quick.json`` is the ``comparisons.json`` that ``ionshepherd reproduce --quick``
+writes (the published value, ours, the relative difference, the tolerance and the note of every
+number of both seeds).  Every row is compared whole: the same rows in the same order, and in each
+row every field equal, ``ours`` (and ``relative_difference``, which is computed from it) to the
+relative tolerance ``RTOL_OURS``.  A row that moves in or out of its tolerance, a new row, a lost
+row, a reworded note: each fails here, and is either a regression or a deliberate change.
+
+After a deliberate change of the report (a new row, a new note, a better method), rewrite the
+reference and commit it with the change, so that the diff of the JSON shows what moved:
+
+    .venv/bin/python tests/reproduce/regenerate_reference.py       # runs reproduce --quick (~20 s)
+
+(the same as ``ionshepherd reproduce --quick --out DIR`` and copying ``DIR/comparisons.json``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from ionshepherd.cli import main
+
+REFERENCE = Path(__file__).resolve().parent / "reference" / "comparisons_quick.json"
+
+#: Relative tolerance on ``ours``.  On one machine the report is deterministic to the last bit (two
+#: runs, and the refactor's before/after, agree to 0 ulp), so any tolerance would pass there; what it
+#: must absorb is another build of the same pinned versions: a different BLAS (summation order in
+#: matrix products, a few ulp per operation), libm (``exp``, ``sin``, ``erf`` correct to ~1 ulp, not
+#: always the same ulp) or CPU (FMA contraction).  The report's numbers come out of at most a few
+#: thousand such operations, many of them through an ODE integrator whose adaptive steps can amplify
+#: a 1e-16 perturbation by a few orders of magnitude, so the spread between builds is expected around
+#: 1e-13..1e-11; 1e-9 leaves two decades beyond that while still catching any change to a formula, a
+#: constant or a grid (those move the numbers by 1e-6 or far more).
+RTOL_OURS = 1e-9
+
+#: Fields compared exactly (strings, booleans, the published constants and tolerances typed in the code).
+EXACT = ("section", "quantity", "unit", "published", "tolerance", "within_tolerance", "source", "note")
+
+
+def _close(a, b, rtol: float, atol: float = 0.0) -> bool:
+    if a is None or b is None:
+        return a is b
+    if math.isnan(a) or math.isnan(b):
+        return math.isnan(a) and math.isnan(b)
+    return math.isclose(a, b, rel_tol=rtol, abs_tol=atol)
+
+
+def compare_rows(reference: list[dict], rows: list[dict], rtol: float = RTOL_OURS) -> list[str]:
+    """Every difference between two ``comparisons.json`` lists, one line each (empty: the same)."""
+    problems = []
+    key = lambda r: (r.get("section"), r.get("quantity"))  # noqa: E731
+    ref_keys, new_keys = [key(r) for r in reference], [key(r) for r in rows]
+    if ref_keys != new_keys:
+        lost = [k for k in ref_keys if k not in new_keys]
+        new = [k for k in new_keys if k not in ref_keys]
+        problems.append(f"rows differ: {len(lost)} lost {lost[:5]}, {len(new)} new {new[:5]}"
+                        + ("" if lost or new else " (same rows, another order)"))
+        return problems
+    for ref, row in zip(reference, rows):
+        where = f"[{ref['section']}] {ref['quantity']}"
+        if set(ref) != set(row):
+            problems.append(f"{where}: fields {sorted(ref)} -> {sorted(row)}")
+            continue
+        for field in EXACT:
+            if ref[field] != row[field] and not (isinstance(ref[field], float) and _close(ref[field], row[field], 0.0)):
+                problems.append(f"{where}: {field} {ref[field]!r} -> {row[field]!r}")
+        if not _close(ref["ours"], row["ours"], rtol):
+            problems.append(f"{where}: ours {ref['ours']!r} -> {row['ours']!r}")
+        # relative_difference = (ours - published) / |published|: a relative change e of ours moves it by
+        # e |ours / published| in absolute terms, which is large relative to it when ours ~ published
+        pub, ours = ref.get("published"), ref["ours"]
+        scale = abs(ours / pub) if pub not in (None, 0.0) and math.isfinite(ours) else 0.0
+        if not _close(ref["relative_difference"], row["relative_difference"], rtol, atol=rtol * scale):
+            problems.append(f"{where}: relative_difference {ref['relative_difference']!r} -> {row['relative_difference']!r}")
+    return problems
+
+
+def test_compare_rows_catches_each_kind_of_change():
+    ref = json.loads(REFERENCE.read_text())
+    assert compare_rows(ref, json.loads(REFERENCE.read_text())) == []
+    for field, value in [("note", "reworded"), ("within_tolerance", None), ("tolerance", 0.5), ("unit", "kN")]:
+        rows = json.loads(REFERENCE.read_text())
+        rows[3][field] = value
+        assert any(field in p for p in compare_rows(ref, rows)), field
+    rows = json.loads(REFERENCE.read_text())
+    rows[5]["ours"] *= 1 + 1e-7
+    assert any("ours" in p for p in compare_rows(ref, rows))
+    rows[5]["ours"] = ref[5]["ours"] * (1 + 1e-11)  # below RTOL_OURS: the same report
+    assert compare_rows(ref, rows) == []
+    assert compare_rows(ref, rows[:-1]) and compare_rows(ref, rows[::-1])
+
+
+@pytest.mark.slow
+def test_quick_report_equals_the_reference(tmp_path, capsys):
+    out = tmp_path / "rep"
+    assert main(["reproduce", "--quick", "--out", str(out)]) == 0
+    rows = json.loads((out / "comparisons.json").read_text())
+    reference = json.loads(REFERENCE.read_text())
+    problems = compare_rows(reference, rows)
+    assert not problems, (f"{len(problems)} differences from {REFERENCE.name} (a deliberate change? rewrite it "
+                          "with tests/reproduce/regenerate_reference.py):\n" + "\n".join(problems[:40]))
