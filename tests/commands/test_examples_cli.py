@@ -87,3 +87,24 @@ def test_copied_examples_run(tmp_path, capsys, monkeypatch):
     capsys.readouterr()
     assert main(["force", "ex/seed001_cylinder.toml", "--json"]) == 0
     assert '"force_N"' in capsys.readouterr().out
+
+
+def test_examples_from_a_zipped_package_are_extracted_whole(tmp_path, monkeypatch):
+    """A package imported from a zip has no folder on disk: the examples are extracted together, so
+    that a sweep's ``../base.toml`` still resolves."""
+    import zipfile
+
+    archive = tmp_path / "pkg.zip"
+    with zipfile.ZipFile(archive, "w") as z:
+        for name in ex.example_names():
+            z.writestr(f"ionshepherd/examples/{name}", ex.example_path(name).read_bytes())
+    root = zipfile.Path(archive, "ionshepherd/examples/")
+    monkeypatch.setattr(ex, "_resource_root", lambda: root)
+    monkeypatch.setattr(ex, "_extracted", None)
+    assert ex.example_names() == sorted(ex.example_names()) and "sweeps/attitude_map.toml" in ex.example_names()
+    sweep = ex.example_path("sweeps/attitude_map.toml")
+    assert not sweep.is_relative_to(ex.Path(ex.__file__).parents[1])
+    assert (sweep.parent / "../seed001_cylinder.toml").is_file()
+    assert ex.examples_root() == sweep.parents[1]  # extracted once
+    out = ex.copy_examples(tmp_path / "copy")
+    assert len(out) == len(ex.example_names())
