@@ -1,4 +1,7 @@
-"""``python -m ionshepherd``: versions of the package and its dependencies (a diagnostic)."""
+"""``python -m ionshepherd [COMMAND ...]``: the same as the ``ionshepherd`` command.
+
+Without arguments it prints the versions of the package and its dependencies (a diagnostic).
+"""
 
 from __future__ import annotations
 
