@@ -23,13 +23,12 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "src" / "ionshepherd"
 
-#: Modules that still import by name on this branch, with the helper that removes it.  Remove an entry
-#: when its module stops doing so (the test below fails on a stale entry).
+#: Modules besides cli.py that import by name, and why.  The test below fails on a new one and on a stale entry.
 TRANSITIONAL_IMPORT_MODULE = {
-    "mission/sweep.py",  # the sweep helper moves it to sweep/ and imports the campaign command through the registry
+    "__init__.py",  # the package's public names are loaded on first use (PEP 562), so `import ionshepherd` stays light
 }
 
-LAYERS = ["__main__", "cli", "commands", "(sweep) | reproduce", "(registry)", "io", "mission", "beam | orbit",
+LAYERS = ["__main__", "cli", "commands", "sweep | reproduce", "registry", "io", "mission", "beam | orbit",
           "frames", "constants | errors | _version"]
 PHYSICS = {"ionshepherd.beam", "ionshepherd.orbit", "ionshepherd.mission"}
 NO_IO = {"ionshepherd.io", "matplotlib", "dask", "distributed", "tqdm", "pyarrow"}

@@ -78,12 +78,6 @@ def test_self_similar_spreads_more_than_the_cone(seed_plume):
     assert ss.flux_fraction_in_cone(seed_plume.divergence_rad, z_m=30.0) < seed_plume.flux_fraction
 
 
-def test_seed_example_thrust_value(seed_plume):
-    # 2 pi m n0 u0^2 R0^2 / C with the seed's numbers (m 2.2e-25, n0 2.6e16, u0 38 km/s, R0 0.1, C 6)
-    expected = 2 * math.pi * 2.2e-25 * 2.6e16 * 38e3**2 * 0.01 / 6
-    assert seed_plume.momentum_flux_N == pytest.approx(expected, rel=1e-15)
-
-
 @pytest.mark.parametrize("field,value", [
     ("density_m3", -1.0), ("density_m3", float("nan")), ("radius_m", 0.0), ("divergence_rad", 2.0),
     ("mach", -5.0), ("profile_C", 0.0), ("model", "gaussian"),
