@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -302,9 +303,11 @@ def compensation_force_N(main_thrust_N, shepherd_mass_kg, debris_mass_kg, shephe
     return main_thrust_N + (shepherd_mass_kg / debris_mass_kg) * (fb + debris_drag_N) - shepherd_drag_N
 
 
-@dataclass(frozen=True)
-class UsageCoefficients:
-    """Named result of :func:`usage_coefficients`: thrust T (N), k_ec, k_ac (floats or arrays)."""
+class UsageCoefficients(NamedTuple):
+    """Named result of :func:`usage_coefficients`: thrust T (N), k_ec, k_ac (floats or arrays).
+
+    A named tuple (not a dataclass): the integrators' right-hand sides make one per evaluation.
+    """
 
     thrust_N: np.ndarray
     k_ec: np.ndarray
