@@ -238,7 +238,7 @@ def test_compound_target_defaults_to_the_silhouette_contour(tmp_path, capsys):
 
 
 def test_compound_target_gives_the_debris_mass_and_inertia(tmp_path):
-    from ionshepherd.commands.campaign import campaign_from_scenario
+    from ionshepherd.io.scenarios.campaign import read_campaign as campaign_from_scenario
     from ionshepherd.io.scenario import load_scenario
     from ionshepherd.errors import ScenarioError
 

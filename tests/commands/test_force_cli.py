@@ -169,7 +169,7 @@ def test_hubble_example_published_dimensions(capsys, examples_dir):
     hull = run_json(capsys, ["force", path, "--json", "--method", "contour", "--contour", "convex"])
     np.testing.assert_allclose(surf["force_N"], sil["force_N"], rtol=1e-9)
     assert hull["force_N"][2] > 1.1 * sil["force_N"][2]
-    from ionshepherd.io.beam_scenario import compound_from_table
+    from ionshepherd.io.scenarios.beam import compound_from_table
     from ionshepherd.io.scenario import load_scenario
 
     ct = compound_from_table(load_scenario(path).table("target"), "hubble")

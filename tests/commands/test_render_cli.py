@@ -10,7 +10,7 @@ import pytest
 
 from ionshepherd.beam.camera import read_image
 from ionshepherd.cli import main
-from ionshepherd.io.camera_scenario import load_image_force_scenario, load_render_scenario
+from ionshepherd.io.scenarios.camera import read_image_force as load_image_force_scenario, read_render as load_render_scenario
 from ionshepherd.io.scenario import load_scenario
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "seed001_camera.toml"

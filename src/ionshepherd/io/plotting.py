@@ -1,33 +1,5 @@
-"""Plot helpers: matplotlib is imported lazily (it is the ``plot`` extra) and figures are saved atomically."""
+"""Transitional re-export: the plot helpers moved to :mod:`ionshepherd.io.plots`."""
 
-from __future__ import annotations
-
-from pathlib import Path
-from typing import Any
-
-from ..errors import IonShepherdError
-from .atomic import atomic_path
+from .plots import pyplot, save_figure  # noqa: F401  # transitional re-export
 
 __all__ = ["pyplot", "save_figure"]
-
-
-def pyplot() -> Any:
-    """Return ``matplotlib.pyplot`` with the non-interactive Agg backend, or a clear error."""
-    try:
-        import matplotlib
-    except ImportError:  # pragma: no cover - depends on the install
-        raise IonShepherdError(
-            "plotting needs matplotlib: pip install 'ionshepherd[plot]'"
-        ) from None
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def save_figure(fig: Any, path: str | Path, *, dpi: int = 120, overwrite: bool = True) -> Path:
-    """Save a matplotlib figure to PNG atomically and close it."""
-    with atomic_path(path, overwrite=overwrite) as tmp:
-        fig.savefig(tmp, dpi=dpi, format="png", bbox_inches="tight")
-    pyplot().close(fig)
-    return Path(path)

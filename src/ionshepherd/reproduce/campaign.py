@@ -14,7 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..commands.campaign import campaign_from_scenario, plot_campaign
+from ..io.plots.campaign import plot_campaign
+from ..io.scenarios.campaign import read_campaign as campaign_from_scenario
 from ..io.report import Comparison, Figure, ReportSection, Table
 from ..io.scenario import load_scenario
 from ..mission import budget as _budget

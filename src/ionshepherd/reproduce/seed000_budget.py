@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..commands.budget import (
+from ..io.plots.budget import (
     plot_amplitude_vs_omega0,
     plot_compensation_force,
     plot_impulse_per_orbit,

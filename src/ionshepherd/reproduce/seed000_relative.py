@@ -99,7 +99,7 @@ def _implied_area() -> float:
 
 
 def _plot(out_dir: Path, name: str, curves, ylabel: str, title: str) -> Figure:
-    from ..io.plotting import pyplot, save_figure
+    from ..io.plots import pyplot, save_figure
 
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 3.4))

@@ -11,8 +11,8 @@ from ..beam import targets
 from ..beam.force import beam_force
 from ..beam.plume import Plume
 from ..beam.projection import Pose
-from ..io.beam_plots import figure_contour_and_elements, figure_target_in_thruster_frame
-from ..io.plotting import save_figure
+from ..io.plots.beam import figure_contour_and_elements, figure_target_in_thruster_frame
+from ..io.plots import save_figure
 from ..io.report import Comparison, Figure, ReportSection, Table
 
 PUBLISHED_F_N = (-0.487e-4, 0.689e-4, 0.07)

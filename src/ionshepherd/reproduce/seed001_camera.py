@@ -22,7 +22,7 @@ from ..beam import targets
 from ..beam.force import beam_force, force_from_contour
 from ..beam.plume import Plume
 from ..beam.projection import Pose, target_contour
-from ..io.plotting import pyplot, save_figure
+from ..io.plots import pyplot, save_figure
 from ..io.report import Comparison, Figure, ReportSection, Table
 
 PUBLISHED_F_N = (-0.487e-4, 0.689e-4, 0.07)

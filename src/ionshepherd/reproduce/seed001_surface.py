@@ -17,7 +17,7 @@ from ..beam import targets as T
 from ..beam.force import beam_force
 from ..beam.plume import Plume
 from ..beam.projection import Pose
-from ..io.beam_scenario import load_force_scenario
+from ..io.scenarios.beam import read_force as load_force_scenario
 from ..io.report import Figure, ReportSection, Table
 from ..io.scenario import load_scenario
 
@@ -116,8 +116,8 @@ def build(out_dir, quick: bool = False) -> list[ReportSection]:
                 "torque rel. change"], rows3)
     figs = []
     try:
-        from ..io.plotting import save_figure
-        from ..io.surface_plots import figure_lit_facets
+        from ..io.plots import save_figure
+        from ..io.plots.surface import figure_lit_facets
 
         name, tg, pl, pose = cases[2]
         r = beam_force(tg, pose, pl, "surface")

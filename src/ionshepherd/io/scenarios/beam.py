@@ -1,0 +1,271 @@
+"""Scenario tables of the beam side (seed 001): ``[beam]``, ``[target]`` (with compound parts), ``[pose]``, ``[force]``.
+
+Each ``*_from_table`` function turns one validated table into a library object; :func:`read_force`
+reads the four tables of ``ionshepherd force`` into a :class:`ForceCase`.  Every key is documented
+in ``docs/scenario.md`` (the keys themselves are listed in :mod:`.tables`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...beam.force import METHODS
+from ...beam.force.grid import AREA_RULES, CENTER_RULES, NODE_RULES
+from ...beam.force.surface import QUADRATURES, SHADOWING_MODES
+from ...beam.plume import PLUME_MODELS, Plume, profile_C_from_flux_fraction
+from ...beam.projection import CONTOUR_KINDS, Pose
+from ...beam import targets as _targets
+from ...errors import InputError, ScenarioError
+from ...frames import KRYLOV_CONVENTIONS, check_rotation_matrix, krylov_matrices
+from ..scenario import Scenario, Section
+from .tables import BEAM_KEYS, FORCE_KEYS, KNOWN_TABLES, PART_KEYS, POSE_KEYS, TARGET_KEYS
+
+__all__ = ["ForceSettings", "plume_from_table", "target_from_table", "compound_from_table", "poses_from_table",
+           "force_settings_from_table", "read_force", "ForceCase"]
+
+
+def _wrap(section: Section, key: str, fn, *args, **kwargs):
+    """Call a library constructor and re-raise its InputError as a ScenarioError on ``key``."""
+    try:
+        return fn(*args, **kwargs)
+    except ScenarioError:
+        raise
+    except InputError as exc:
+        raise section.error(key, exc.problem, exc.fix) from None
+
+
+def plume_from_table(t: Section) -> tuple[Plume, float]:
+    """``[beam]`` -> (Plume, projection distance f in m)."""
+    t.check_unknown(BEAM_KEYS)
+    if "profile_C" in t and "flux_fraction" in t:
+        raise t.error("profile_C", "give profile_C or flux_fraction, not both",
+                      "profile_C (in the density as printed, eq. 3) or flux_fraction (share inside the divergence cone)")
+    if "flux_fraction" in t:
+        ff = t.float("flux_fraction", min=0.0, max=1.0)
+        C = _wrap(t, "flux_fraction", profile_C_from_flux_fraction, ff)
+    else:
+        C = t.float("profile_C", 6.0, positive=True)
+    mach = t.raw("mach", 50.0)
+    if isinstance(mach, str) and mach.lower() in ("inf", "infinity"):
+        mach = math.inf
+    elif not (isinstance(mach, (int, float)) and not isinstance(mach, bool) and math.isfinite(mach) and mach > 0):
+        raise t.error("mach", f"got {mach!r}", "a positive Mach number, or \"inf\" for the exact cone")
+    div = t.float("divergence_deg", unit="deg", positive=True, max=89.999)
+    plume = _wrap(t, "divergence_deg", Plume,
+                  ion_mass_kg=t.float("ion_mass_kg", unit="kg", positive=True),
+                  density_m3=t.float("density_m3", unit="m^-3", positive=True),
+                  velocity_m_s=t.float("velocity_m_s", unit="m/s", positive=True),
+                  radius_m=t.float("radius_m", unit="m", positive=True),
+                  divergence_rad=math.radians(div),
+                  mach=float(mach),
+                  profile_C=C,
+                  model=t.str("model", "conical", choices=PLUME_MODELS))
+    f = t.float("projection_distance_m", 1.0, unit="m", positive=True)
+    return plume, f
+
+
+def target_from_table(t: Section) -> _targets.Target:
+    """``[target]`` -> Target (cylinder, box, sphere, plate or mesh)."""
+    t.check_unknown(TARGET_KEYS)
+    shape = t.str("shape", choices=("cylinder", "box", "sphere", "plate", "mesh", "frustum", "compound"))
+    name = t.str("name", shape)
+    if shape == "compound":
+        return compound_from_table(t, name).target
+    allowed = {
+        "frustum": {"length_m", "diameter_start_m", "diameter_end_m", "segments", "closed"},
+        "compound": set(),
+        "cylinder": {"length_m", "diameter_m", "segments"},
+        "box": {"size_m"},
+        "sphere": {"diameter_m", "subdivisions"},
+        "plate": {"size_m"},
+        "mesh": {"file", "scale", "recenter", "allow_open"},
+    }[shape] | {"shape", "name"}
+    for key in t.keys():
+        if key not in allowed:
+            raise t.error(key, f"is not used by shape = {shape!r}", "only " + ", ".join(sorted(allowed)))
+    if shape == "cylinder":
+        return _wrap(t, "length_m", _targets.cylinder, t.float("length_m", unit="m", positive=True),
+                     t.float("diameter_m", unit="m", positive=True), t.int("segments", 256, min=3), name=name)
+    if shape == "box":
+        return _wrap(t, "size_m", _targets.box, t.array("size_m", shape=(3,), unit="m", positive=True), name=name)
+    if shape == "sphere":
+        return _wrap(t, "diameter_m", _targets.sphere, t.float("diameter_m", unit="m", positive=True),
+                     t.int("subdivisions", 4, min=0, max=7), name=name)
+    if shape == "plate":
+        return _wrap(t, "size_m", _targets.plate, t.array("size_m", shape=(2,), unit="m", positive=True), name=name)
+    if shape == "frustum":
+        from ...beam.compound import frustum
+
+        return _wrap(t, "length_m", frustum, t.float("length_m", unit="m", positive=True),
+                     t.float("diameter_start_m", unit="m", positive=True),
+                     t.float("diameter_end_m", unit="m", positive=True), t.int("segments", 64, min=3),
+                     t.bool("closed", True), name=name)
+    path = t.path("file")
+    return _wrap(t, "file", _targets.load_mesh, path, scale=t.float("scale", 1.0, positive=True),
+                 recenter=t.bool("recenter", False), allow_open=t.bool("allow_open", False))
+
+
+def compound_from_table(t: Section, name: str):
+    """``[target] shape = "compound"`` with ``[[target.parts]]`` -> CompoundTarget (beam.compound)."""
+    from ...beam.compound import Part, compound
+
+    for key in t.keys():
+        if key not in ("shape", "name", "parts", "principal_axes"):
+            raise t.error(key, "is not used by shape = 'compound'", "parts, principal_axes, name")
+    parts = []
+    for ps in t.sections("parts"):
+        geo = {k: v for k, v in ps.data.items() if k not in PART_KEYS}
+        if geo.get("shape") == "compound":
+            raise ps.error("shape", "a part cannot itself be a compound", "a primitive, frustum or mesh")
+        tgt = target_from_table(Section(geo, ps.name, ps.source))
+        pos = np.asarray(ps.array("position_m", [0.0, 0.0, 0.0], shape=(3,), unit="m"), dtype=float)
+        if "rotation_matrix" in ps:
+            if "krylov_deg" in ps:
+                raise ps.error("rotation_matrix", "give krylov_deg or rotation_matrix, not both")
+            rot = _wrap(ps, "rotation_matrix", check_rotation_matrix, ps.array("rotation_matrix", shape=(3, 3)),
+                        f"{ps.name}.rotation_matrix")
+        else:
+            k = np.asarray(ps.array("krylov_deg", [0.0, 0.0, 0.0], shape=(3,), unit="deg"), dtype=float)
+            conv = ps.str("rotation_convention", "seed-example", choices=KRYLOV_CONVENTIONS)
+            rot = krylov_matrices(np.radians(k[None]), conv)[0]
+        masses = {k: ps.float(k, positive=True) for k in ("mass_kg", "density_kg_m3", "areal_density_kg_m2") if k in ps}
+        if len(masses) != 1:
+            raise ps.error("mass_kg", f"got {', '.join(masses) or 'none'}",
+                           "exactly one of mass_kg, density_kg_m3 (closed parts), areal_density_kg_m2 (open parts)")
+        parts.append(_wrap(ps, next(iter(masses)), Part, tgt, pos, rot, **masses))
+    return _wrap(t, "parts", compound, parts, name, t.bool("principal_axes", False))
+
+
+def poses_from_table(t: Section) -> tuple[np.ndarray, np.ndarray, bool]:
+    """``[pose]`` -> (positions (P, 3), rotations (P, 3, 3), is_batch).
+
+    ``position_m``, ``krylov_deg`` and ``rotation_matrix`` may each be one value or a list (one per
+    pose); single values are broadcast against lists.
+    """
+    t.check_unknown(POSE_KEYS)
+    if "krylov_deg" in t and "rotation_matrix" in t:
+        raise t.error("rotation_matrix", "give krylov_deg or rotation_matrix, not both")
+    pos = t.array("position_m", unit="m")
+    if pos.ndim == 1 and pos.shape == (3,):
+        pos_b, batch = pos[None, :], False
+    elif pos.ndim == 2 and pos.shape[1] == 3:
+        pos_b, batch = pos, True
+    else:
+        raise t.error("position_m", f"has shape {pos.shape}", "[x, y, z] in m, or a list of them")
+    if "rotation_matrix" in t:
+        if "rotation_convention" in t:
+            raise t.error("rotation_convention", "applies to krylov_deg only", "remove it, or use krylov_deg")
+        rm = t.array("rotation_matrix")
+        if rm.shape == (3, 3):
+            rot = rm[None]
+        elif rm.ndim == 3 and rm.shape[1:] == (3, 3):
+            rot, batch = rm, True
+        else:
+            raise t.error("rotation_matrix", f"has shape {rm.shape}", "a 3x3 matrix (rows), or a list of them")
+        for i, r in enumerate(rot):
+            _wrap(t, "rotation_matrix", check_rotation_matrix, r, f"rotation_matrix[{i}]" if len(rot) > 1 else "rotation_matrix")
+    else:
+        conv = t.str("rotation_convention", "seed-example", choices=KRYLOV_CONVENTIONS)
+        k = t.array("krylov_deg", [0.0, 0.0, 0.0], unit="deg") if "krylov_deg" in t else np.zeros(3)
+        if k.shape == (3,):
+            k = k[None]
+        elif k.ndim == 2 and k.shape[1] == 3:
+            batch = True
+        else:
+            raise t.error("krylov_deg", f"has shape {k.shape}", "[phi, theta, psi] in deg, or a list of them")
+        rot = krylov_matrices(np.radians(k), conv)
+    n = max(len(pos_b), len(rot))
+    if len(pos_b) not in (1, n) or len(rot) not in (1, n):
+        raise t.error(None, f"{len(pos_b)} positions and {len(rot)} attitudes",
+                      "lists of equal length, or a single value for one of them")
+    pos_b = np.broadcast_to(pos_b, (n, 3)).copy()
+    rot = np.broadcast_to(rot, (n, 3, 3)).copy()
+    return pos_b, rot, batch
+
+
+@dataclass(frozen=True)
+class ForceSettings:
+    """``[force]`` settings: method, contour and method options."""
+
+    method: str = "contour"
+    contour: str = "convex"
+    concave_ratio: float = 0.3
+    rings: int = 100
+    sectors: int = 360
+    node_rule: str = "all"
+    area_rule: str = "exact"
+    center_rule: str = "nodes"
+    truncate_at_divergence: bool = False
+    shadowing: str = "auto"
+    quadrature: str = "auto"
+    tolerance: float = 1e-4
+    base_level: int | None = None
+    max_level: int | None = None
+    accommodation: float = 0.0
+    energy_ratio: float = 0.0
+
+    def method_options(self) -> dict:
+        if self.method == "grid":
+            return dict(rings=self.rings, sectors=self.sectors, node_rule=self.node_rule,
+                        area_rule=self.area_rule, center_rule=self.center_rule)
+        if self.method == "surface":
+            return dict(truncate_at_divergence=self.truncate_at_divergence, shadowing=self.shadowing,
+                        quadrature=self.quadrature, tolerance=self.tolerance, base_level=self.base_level,
+                        max_level=self.max_level, accommodation=self.accommodation, energy_ratio=self.energy_ratio)
+        return dict(truncate_at_divergence=self.truncate_at_divergence)
+
+
+def force_settings_from_table(t: Section) -> ForceSettings:
+    t.check_unknown(FORCE_KEYS)
+    return ForceSettings(
+        method=t.str("method", "contour", choices=METHODS),
+        contour=t.str("contour", "convex", choices=CONTOUR_KINDS),
+        concave_ratio=t.float("concave_ratio", 0.3, min=0.0, max=1.0),
+        rings=t.int("rings", 100, min=1),
+        sectors=t.int("sectors", 360, min=3),
+        node_rule=t.str("node_rule", "all", choices=NODE_RULES),
+        area_rule=t.str("area_rule", "exact", choices=AREA_RULES),
+        center_rule=t.str("center_rule", "nodes", choices=CENTER_RULES),
+        truncate_at_divergence=t.bool("truncate_at_divergence", False),
+        shadowing=t.str("shadowing", "auto", choices=SHADOWING_MODES),
+        quadrature=t.str("quadrature", "auto", choices=QUADRATURES),
+        tolerance=t.float("tolerance", 1e-4, positive=True, max=1.0),
+        base_level=t.int("base_level", None, min=0) if "base_level" in t else None,
+        max_level=t.int("max_level", None, min=0) if "max_level" in t else None,
+        accommodation=t.float("accommodation", 0.0, min=0.0, max=1.0),
+        energy_ratio=t.float("energy_ratio", 0.0, min=0.0, max=1.0),
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class ForceCase:
+    """Everything ``ionshepherd force`` needs, validated."""
+
+    plume: Plume
+    projection_distance_m: float
+    target: _targets.Target
+    positions_m: np.ndarray
+    rotations: np.ndarray
+    is_batch: bool
+    settings: ForceSettings
+    source: str | None = None
+
+    def poses(self) -> list[Pose]:
+        return [Pose(b, r) for b, r in zip(self.positions_m, self.rotations)]
+
+    def __repr__(self) -> str:
+        return (f"ForceCase({self.target.name!r}, {len(self.positions_m)} pose(s), method {self.settings.method!r}, "
+                f"contour {self.settings.contour!r})")
+
+
+def read_force(scenario: Scenario) -> ForceCase:
+    """Read ``[beam]``, ``[target]``, ``[pose]`` and ``[force]`` from a scenario."""
+    scenario.check_tables(KNOWN_TABLES)
+    plume, f = plume_from_table(scenario.table("beam"))
+    target = target_from_table(scenario.table("target"))
+    pos, rot, batch = poses_from_table(scenario.table("pose"))
+    settings = force_settings_from_table(scenario.table("force", required=False))
+    return ForceCase(plume, f, target, pos, rot, batch, settings, scenario.source)

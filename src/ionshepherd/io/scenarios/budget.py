@@ -1,0 +1,148 @@
+"""Scenario tables of the budget (seed 000): ``[orbit]``, ``[atmosphere]``, ``[shepherd]``, ``[debris]``,
+``[compensator]`` and ``[out_of_plane]`` -> :class:`~ionshepherd.mission.budget.BudgetCase` (:func:`read_budget`).
+
+The keys are documented in ``docs/scenario.md``, section "budget" (listed in :mod:`.tables`).  The
+``simulate`` and ``campaign`` readers read these tables through :func:`read_budget` too, so every
+command reads them the same way.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+
+import numpy as np
+
+from ...constants import EARTH_EQUATORIAL_RADIUS_M, EARTH_ROTATION_RATE_RAD_S, MU_EARTH_M3_S2, SECONDS_PER_DAY
+from ...errors import ScenarioError
+from ...mission.budget import AIR_VELOCITY_MODELS, INTEGRATION_METHODS, Body, BudgetCase, BudgetConstants
+from ...orbit.atmosphere import ConstantAtmosphere, ExponentialAtmosphere, MsisAtmosphere
+from ..scenario import Scenario
+from .tables import TABLES
+
+__all__ = ["read_budget", "ATMOSPHERE_MODELS"]
+
+ATMOSPHERE_MODELS = ("exponential", "msis", "constant")
+
+
+def _atmosphere(sc: Scenario):
+    t = sc.table("atmosphere", required=False)
+    t.check_unknown(TABLES["atmosphere"])
+    model = t.str("model", "exponential", choices=ATMOSPHERE_MODELS)
+    msis_keys = ("f107", "f107a", "ap", "latitude_deg", "longitude_deg", "date")
+    if model != "msis":
+        for k in msis_keys:
+            if k in t:
+                raise t.error(k, f"is used only by model = 'msis' (model is {model!r})", "remove the key or set model = 'msis'")
+    if model != "constant" and "density_kg_m3" in t:
+        raise t.error("density_kg_m3", f"is used only by model = 'constant' (model is {model!r})",
+                      "remove the key or set model = 'constant'")
+    if model == "exponential":
+        return ExponentialAtmosphere()
+    if model == "constant":
+        return ConstantAtmosphere(t.float("density_kg_m3", unit="kg/m^3", nonnegative=True))
+    # msis: the indices must be given, so that pymsis never downloads space weather
+    kw = dict(
+        f107=t.float("f107", unit="sfu", positive=True),
+        f107a=t.float("f107a", unit="sfu", positive=True),
+        ap=t.float("ap", min=0.0, max=400.0),
+        latitude_deg=t.float("latitude_deg", 0.0, unit="deg", min=-90.0, max=90.0),
+        longitude_deg=t.float("longitude_deg", 0.0, unit="deg"),
+        date=t.str("date", "2020-03-20T12:00"),
+    )
+    try:
+        np.datetime64(kw["date"], "s")
+    except (TypeError, ValueError):
+        raise t.error("date", f"got {kw['date']!r}", "an ISO 8601 UTC date such as '2020-03-20T12:00'") from None
+    try:
+        import pymsis  # noqa: F401
+    except ImportError:  # pragma: no cover - depends on the install
+        raise t.error("model", "'msis' needs pymsis, which is not installed",
+                      "pip install 'ionshepherd[msis]', or model = 'exponential'") from None
+    return MsisAtmosphere(**kw)
+
+
+def _check_table_typos(sc: Scenario) -> None:
+    """Refuse a top-level table that looks like a misspelt budget table (``[compensater]``).
+
+    Other tables are left alone: one scenario file may also feed other commands (``[beam]``...).
+    """
+    for key in sc.data:
+        if key in TABLES or not isinstance(sc.data[key], dict):
+            continue
+        close = difflib.get_close_matches(key, list(TABLES), n=1, cutoff=0.8)
+        if close:
+            raise ScenarioError(f"[{key}]", "unknown table", f"did you mean [{close[0]}]?", sc.source)
+
+
+def read_budget(sc: Scenario) -> BudgetCase:
+    """Build a :class:`~ionshepherd.mission.budget.BudgetCase` from a scenario's tables.
+
+    Raises
+    ------
+    ScenarioError
+        For a missing, unknown or bad key, naming the table and key.
+    """
+    _check_table_typos(sc)
+    orbit = sc.table("orbit")
+    orbit.check_unknown(TABLES["orbit"])
+    h0 = orbit.float("start_altitude_km", unit="km", positive=True)
+    h1 = orbit.float("end_altitude_km", unit="km", nonnegative=True)
+    if not h0 > h1:
+        raise orbit.error("start_altitude_km", f"{h0:g} km is not above end_altitude_km = {h1:g} km",
+                          "the descent's start above its end")
+    if "descent_rate_km_per_day" in orbit.data:
+        v = orbit.data["descent_rate_km_per_day"]
+        if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v < 0:
+            raise orbit.error("descent_rate_km_per_day", f"got {v!r}",
+                              f"the rate of descent as a positive number (seed 000's v_h = -3 km/day is written 3; "
+                              f"here {-v:g})")
+    rate = orbit.float("descent_rate_km_per_day", unit="km/day", positive=True)
+    inc = orbit.float("inclination_deg", 90.0, unit="deg", min=0.0, max=180.0)
+    step = orbit.float("altitude_step_km", 1.0, unit="km", positive=True)
+    if step > h0 - h1:
+        raise orbit.error("altitude_step_km", f"{step:g} km is longer than the descent ({h0 - h1:g} km)",
+                          "a step shorter than start_altitude_km - end_altitude_km")
+    constants = BudgetConstants(
+        earth_radius_m=orbit.float("earth_radius_km", EARTH_EQUATORIAL_RADIUS_M / 1e3, unit="km", positive=True) * 1e3,
+        mu_m3_s2=orbit.float("mu_m3_s2", MU_EARTH_M3_S2, unit="m^3/s^2", positive=True),
+        earth_rotation_rate_rad_s=orbit.float("earth_rotation_rate_rad_s", EARTH_ROTATION_RATE_RAD_S,
+                                              unit="rad/s", nonnegative=True),
+    )
+    integration = orbit.str("integration", "exact", choices=INTEGRATION_METHODS)
+    air = orbit.str("air_velocity", "exact", choices=AIR_VELOCITY_MODELS)
+
+    sh = sc.table("shepherd")
+    sh.check_unknown(TABLES["shepherd"])
+    de = sc.table("debris")
+    de.check_unknown(TABLES["debris"])
+    co = sc.table("compensator")
+    co.check_unknown(TABLES["compensator"])
+    oop = sc.table("out_of_plane", required=False)
+    oop.check_unknown(TABLES["out_of_plane"])
+
+    def body(t):
+        return Body(t.float("mass_kg", unit="kg", positive=True), t.float("area_m2", unit="m^2", nonnegative=True),
+                    t.float("drag_coefficient", nonnegative=True))
+
+    tmax = sh.float("compensation_max_thrust_N", None, unit="N", positive=True)
+    return BudgetCase(
+        shepherd=body(sh),
+        debris=body(de),
+        main_thrust_N=sh.float("main_thrust_N", unit="N", nonnegative=True),
+        compensation_isp_s=sh.float("compensation_isp_s", unit="s", positive=True),
+        compensation_max_thrust_N=tmax,
+        compensator_area_m2=co.float("area_m2", unit="m^2 (0 for no compensator)", nonnegative=True),
+        start_altitude_m=h0 * 1e3,
+        end_altitude_m=h1 * 1e3,
+        descent_rate_m_s=rate * 1e3 / SECONDS_PER_DAY,
+        inclination_rad=math.radians(inc),
+        max_amplitude_m=oop.float("max_amplitude_m", 0.5, unit="m", positive=True),
+        damping_time_periods=oop.float("damping_time_periods", 0.2, unit="orbital periods", positive=True),
+        control_isp_s=oop.float("control_isp_s", 220.0, unit="s", positive=True),
+        atmosphere=_atmosphere(sc),
+        constants=constants,
+        air_velocity=air,
+        integration=integration,
+        altitude_step_m=step * 1e3,
+    )

@@ -1,0 +1,234 @@
+"""The ``[campaign]`` table (with the budget tables and optional ``[beam]``/``[target]``) -> :class:`CampaignScenario`.
+
+Reads the budget tables through :func:`.budget.read_budget` (``[orbit] descent_rate_km_per_day`` is
+optional here, the campaign computes its own descent), optionally ``[beam]`` and ``[target]``
+(:mod:`.beam`: the beam force then follows the debris' attitude and shape) and ``[campaign]``
+(``docs/scenario.md``, section "campaign").  A reader does no heavy work: the force table is a
+:class:`~ionshepherd.mission.campaign_geometry.ForceTableSpec`, built on first use.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ...errors import ScenarioError
+from ...frames import KRYLOV_CONVENTIONS, check_rotation_matrix, krylov_matrices
+from ...mission.campaign import IN_PLANE_CONTROLLERS, MODES, CampaignCase
+from ...mission.campaign_geometry import ForceTableSpec, julian_date, solid_inertia_kg_m2
+from ..scenario import Scenario
+from .beam import compound_from_table, plume_from_table, target_from_table
+from .budget import read_budget
+from .tables import CAMPAIGN_KEYS, KNOWN_TABLES
+
+__all__ = ["CampaignScenario", "read_campaign", "NONCONVEX_SHAPES", "MASS_TOLERANCE"]
+
+#: [target] shapes whose default force_contour is "silhouette" (they may be non-convex); the
+#: primitives (cylinder, box, sphere, plate, frustum) are convex and default to "convex".
+NONCONVEX_SHAPES = ("compound", "mesh")
+
+#: Placeholder for the budget reader when [orbit] has no descent rate (the campaign computes its own).
+_PLACEHOLDER_RATE_KM_DAY = 1.0
+
+
+class CampaignScenario:
+    """A scenario turned into a :class:`CampaignCase`, the mode and the resolved windows."""
+
+    def __init__(self, case: CampaignCase, mode: str, windows_m: list[float], window_s: float, source: str | None):
+        self.case, self.mode, self.windows_m, self.window_s, self.source = case, mode, windows_m, window_s, source
+
+    def __repr__(self) -> str:
+        bc = self.case.budget
+        return (f"CampaignScenario({self.mode}, {bc.start_altitude_m / 1e3:g} -> {bc.end_altitude_m / 1e3:g} km, "
+                f"{len(self.windows_m)} window(s))")
+
+
+def _budget_case(sc: Scenario):
+    orbit = sc.data.get("orbit")
+    if isinstance(orbit, dict) and "descent_rate_km_per_day" not in orbit:
+        data = dict(sc.data)
+        data["orbit"] = {**orbit, "descent_rate_km_per_day": _PLACEHOLDER_RATE_KM_DAY}
+        return read_budget(Scenario(data, sc.source))
+    return read_budget(sc)
+
+
+#: Largest relative difference between ``[debris] mass_kg`` and a compound target's mass.
+MASS_TOLERANCE = 0.01
+
+
+def _compound_target(sc: Scenario):
+    """The :class:`~ionshepherd.beam.compound.CompoundTarget` of ``[target] shape = "compound"``, else None."""
+    if "target" not in sc:
+        return None
+    tt = sc.table("target")
+    if "shape" not in tt or tt.raw("shape") != "compound":
+        return None
+    return compound_from_table(tt, tt.str("name", "compound"))
+
+
+def _debris_mass_from_compound(sc: Scenario, comp) -> Scenario:
+    """``[debris] mass_kg`` from a compound target when omitted; refused when it differs by more than 1 %."""
+    m = float(comp.mass.mass_kg)
+    de = sc.data.get("debris")
+    if not isinstance(de, dict):
+        return sc
+    if "mass_kg" not in de:
+        data = dict(sc.data)
+        data["debris"] = {**de, "mass_kg": m}
+        return Scenario(data, sc.source)
+    given = sc.table("debris").float("mass_kg", unit="kg", positive=True)
+    if abs(given - m) > MASS_TOLERANCE * m:
+        raise sc.table("debris").error(
+            "mass_kg", f"is {given:g} kg but the compound [target]'s parts weigh {m:g} kg "
+            f"({100 * (given - m) / m:+.1f} %)",
+            f"the parts' mass within {100 * MASS_TOLERANCE:g} % (or omit [debris] mass_kg to take it from the parts)")
+    return sc
+
+
+def read_campaign(sc: Scenario) -> CampaignScenario:
+    """Build the campaign inputs from a scenario (budget tables, optional [beam]/[target], [campaign]).
+
+    Raises
+    ------
+    ScenarioError
+        For a missing, unknown or bad key, naming the table and key.
+    """
+    sc.check_tables(KNOWN_TABLES)
+    comp = _compound_target(sc)
+    if comp is not None:
+        sc = _debris_mass_from_compound(sc, comp)
+    bc = _budget_case(sc)
+    t = sc.table("campaign", required=False)
+    t.check_unknown(CAMPAIGN_KEYS)
+    mode = t.str("mode", "averaged", choices=MODES)
+    R = bc.constants.earth_radius_m
+    nominal = t.array("nominal_position_m", np.array([0.0, -20.0, 0.0]), shape=(3,), unit="m")
+    d = float(np.linalg.norm(nominal))
+    if d == 0:
+        raise t.error("nominal_position_m", "is [0, 0, 0]", "the debris' position relative to the shepherd, m")
+    has_target = "target" in sc
+    if has_target and "beam_efficiency" in t:
+        raise t.error("beam_efficiency", "is computed from [beam] and [target] when a [target] is given",
+                      "remove beam_efficiency, or remove [target] for a constant efficiency")
+    if "beam" in sc and not has_target:
+        raise ScenarioError("[target]", "missing table: [beam] is given but no [target]",
+                            "a [target] table (the beam force then follows its attitude), or remove [beam]",
+                            sc.source)
+    table = inertia = None
+    attitude = t.str("attitude", "free", choices=("free", "held"))
+    if "initial_krylov_deg" in t and "initial_rotation_matrix" in t:
+        raise t.error("initial_rotation_matrix", "give initial_krylov_deg or initial_rotation_matrix, not both")
+    if "initial_rotation_matrix" in t:
+        A = t.array("initial_rotation_matrix", shape=(3, 3))
+        try:
+            A = check_rotation_matrix(A, "initial_rotation_matrix")
+        except ValueError as exc:
+            raise t.error("initial_rotation_matrix", str(exc), "a proper rotation matrix (rows), body to thruster")
+    else:
+        conv = t.str("rotation_convention", "seed-example", choices=KRYLOV_CONVENTIONS)
+        k = t.array("initial_krylov_deg", np.zeros(3), shape=(3,), unit="deg")
+        A = krylov_matrices(np.radians(k)[None], conv)[0]
+    rate = np.radians(t.array("initial_rate_deg_s", np.zeros(3), shape=(3,), unit="deg/s"))
+    if has_target:
+        plume, _ = plume_from_table(sc.table("beam"))
+        if plume.model != "conical":
+            raise sc.table("beam").error("model", "the campaign's force table uses the conical plume",
+                                         "model = 'conical'")
+        ttab = sc.table("target")
+        shape = ttab.raw("shape") if "shape" in ttab else None
+        target = comp.target if comp is not None else target_from_table(ttab)
+        default_d = [0.8 * d, d, 1.25 * d]
+        dists = t.array("force_table_distances_m", np.array(default_d), unit="m", positive=True)
+        if dists.ndim != 1 or len(dists) < 1:
+            raise t.error("force_table_distances_m", f"has shape {dists.shape}", "a list of distances in m")
+        step = t.float("force_table_step_deg", 5.0, unit="deg", positive=True, max=30.0)
+        # compound and mesh targets may be non-convex: the convex hull would overstate the force
+        default_contour = "silhouette" if shape in NONCONVEX_SHAPES else "convex"
+        contour = t.str("force_contour", default_contour, choices=("convex", "concave", "silhouette"))
+        try:
+            table = ForceTableSpec(target, plume, tuple(dists), step_deg=step, contour=contour)
+        except ValueError as exc:
+            key = getattr(exc, "field", "force_table_distances_m")
+            raise t.error(key if key in CAMPAIGN_KEYS else "force_table_distances_m", getattr(exc, "problem", str(exc)),
+                          getattr(exc, "fix", None)) from None
+        if "debris_inertia_kg_m2" in t:
+            v = t.raw("debris_inertia_kg_m2")
+            inertia = (t.array("debris_inertia_kg_m2", shape=(3,), unit="kg m^2", positive=True)
+                       if isinstance(v, list) and v and not isinstance(v[0], list)
+                       else t.array("debris_inertia_kg_m2", shape=(3, 3), unit="kg m^2"))
+        elif comp is not None:  # the parts' own mass properties (inertia about the combined centre of mass)
+            inertia = np.asarray(comp.mass.inertia_kg_m2, dtype=float)
+        elif attitude == "free":
+            try:
+                inertia = solid_inertia_kg_m2(target, bc.debris.mass_kg)
+            except ValueError as exc:
+                raise t.error("debris_inertia_kg_m2", getattr(exc, "problem", str(exc)), getattr(exc, "fix", None)) from None
+    else:
+        for key in ("debris_inertia_kg_m2", "force_table_distances_m", "force_table_step_deg", "force_contour"):
+            if key in t:
+                raise t.error(key, "is used only with a [target] table", f"remove {key}, or add [beam] and [target]")
+    pt = t.float("max_pointing_deg", None, unit="deg", positive=True, max=89.9)
+    eclipses = t.bool("eclipses", False)
+    date = t.str("start_date", "2026-03-20T12:00")
+    try:
+        jd = julian_date(date)
+    except ValueError:
+        raise t.error("start_date", f"got {date!r}", "an ISO 8601 UTC date such as '2026-03-20T12:00'") from None
+    windows = t.array("windows_km", np.zeros(0), unit="km")
+    if windows.ndim != 1:
+        raise t.error("windows_km", f"has shape {windows.shape}", "a list of altitudes in km")
+    for h in windows:
+        if not (bc.end_altitude_m < h * 1e3 <= bc.start_altitude_m):
+            raise t.error("windows_km", f"{h:g} km is outside the descent ({bc.end_altitude_m / 1e3:g}-"
+                          f"{bc.start_altitude_m / 1e3:g} km)", "altitudes within the descent")
+    ecc = t.float("eccentricity", 0.0, min=0.0)
+    if ecc >= 1:
+        raise t.error("eccentricity", f"got {ecc!r}", "0 <= e < 1")
+    perigee = (R + bc.start_altitude_m) * (1 - ecc) - R
+    if perigee < 100e3:
+        raise t.error("eccentricity", f"the initial perigee is at {perigee / 1e3:.1f} km", "a perigee above 100 km")
+    min_d = t.float("min_distance_m", 0.0, unit="m", nonnegative=True)
+    max_d = t.float("max_distance_m", math.inf, unit="m", positive=True) if "max_distance_m" in t else math.inf
+    if not (min_d < d < max_d):
+        raise t.error("nominal_position_m", f"|L_n| = {d:g} m is outside [min_distance_m, max_distance_m] = "
+                      f"[{min_d:g}, {max_d:g}] m", "a nominal distance between the limits")
+    try:
+        case = CampaignCase(
+            budget=bc,
+            beam_efficiency=t.float("beam_efficiency", 1.0, positive=True, max=1.0),
+            force_table=table,
+            inertia_kg_m2=inertia,
+            initial_attitude=A,
+            initial_rate_rad_s=rate,
+            attitude=attitude,
+            main_isp_s=t.float("main_isp_s", 3000.0, unit="s", positive=True),
+            eccentricity=ecc,
+            argument_of_perigee_rad=math.radians(t.float("argument_of_perigee_deg", 0.0, unit="deg")),
+            raan_rad=math.radians(t.float("raan_deg", 0.0, unit="deg")),
+            drag=t.bool("drag", True),
+            rotating_atmosphere=t.bool("rotating_atmosphere", True),
+            eclipses=eclipses,
+            start_jd=jd,
+            nominal_position_m=nominal,
+            in_plane_control=t.str("in_plane_control", "binomial", choices=IN_PLANE_CONTROLLERS),
+            out_of_plane_control=t.bool("out_of_plane_control", True),
+            control_max_thrust_N=t.float("control_max_thrust_N", math.inf, unit="N", positive=True),
+            min_distance_m=min_d,
+            max_distance_m=max_d,
+            max_pointing_rad=None if pt is None else math.radians(pt),
+            segment_s=t.float("segment_days", 1.0, unit="days", positive=True, max=100.0) * 86400.0,
+            averaged_step_s=t.float("averaged_step_days", 1.0, unit="days", positive=True, max=10.0) * 86400.0,
+            max_duration_s=t.float("max_duration_days", 7305.0, unit="days", positive=True) * 86400.0,
+            rtol=t.float("rtol", 1e-9, positive=True, max=1e-4),
+            sample_s=t.float("sample_s", 120.0, unit="s", positive=True),
+            orbit_nodes=t.int("orbit_nodes", 64, min=8, max=4096),
+            attitude_nodes=t.int("attitude_nodes", 36, min=8, max=720),
+        )
+    except ScenarioError:
+        raise
+    except ValueError as exc:  # InputError from the library: name its key
+        field = getattr(exc, "field", None)
+        raise t.error(field, getattr(exc, "problem", str(exc)), getattr(exc, "fix", None)) from None
+    window_s = t.float("window_days", 1.0, unit="days", positive=True, max=100.0) * 86400.0
+    return CampaignScenario(case, mode, [float(h) * 1e3 for h in windows], window_s, sc.source)
