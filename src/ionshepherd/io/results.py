@@ -203,7 +203,9 @@ class SimulationRun:
         return finite_json(d)
 
     def __repr__(self) -> str:
-        return f"SimulationRun({self.case!r}, {self.result!r})"
+        r = self.result
+        return (f"SimulationRun({self.case!r}, {r.times_s[-1] / r.period_s:.2f} periods, "
+                f"steady z amplitude {r.steady_amplitude_m[2]:.4g} m)")
 
 
 # --- campaign -------------------------------------------------------------------------------------
