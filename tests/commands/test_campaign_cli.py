@@ -237,26 +237,6 @@ def test_compound_target_defaults_to_the_silhouette_contour(tmp_path, capsys):
     assert d["duration_days"] == pytest.approx(144.6, rel=0.01)
 
 
-def test_compound_target_gives_the_debris_mass_and_inertia(tmp_path):
-    from ionshepherd.io.scenarios.campaign import read_campaign as campaign_from_scenario
-    from ionshepherd.io.scenario import load_scenario
-    from ionshepherd.errors import ScenarioError
-
-    # inertia from the parts (the merged mesh of a box and two plates is open: no uniform-solid inertia)
-    cs = campaign_from_scenario(load_scenario(_bus(tmp_path)))
-    I = cs.case.inertia_kg_m2
-    assert I.shape == (3, 3) and np.all(np.linalg.eigvalsh(I) > 0)
-    # box 1450 kg (2.2 x 1.8 x 1.8 m) alone: Ixx = 1450 (1.8^2 + 1.8^2) / 12 = 783 kg m^2; the wings at
-    # 3.4 m add about 32 kg x 3.4^2 = 370 kg m^2 about x
-    assert I[0, 0] == pytest.approx(783.0 + 32 * 3.4**2 + 2 * 16 * 4.0**2 / 12, rel=0.05)
-    # [debris] mass_kg omitted: the parts' 1482 kg
-    cs = campaign_from_scenario(load_scenario(_bus(tmp_path, debris_mass="")))
-    assert cs.case.budget.debris.mass_kg == pytest.approx(1482.0)
-    # a mismatch above 1 % is refused
-    with pytest.raises(ScenarioError, match=r"\[debris\] mass_kg.*1482"):
-        campaign_from_scenario(load_scenario(_bus(tmp_path, debris_mass="mass_kg = 1575.0\n")))
-
-
 def test_radial_beam_never_completes(tmp_path, capsys, examples_dir):
     text = (examples_dir / "bombardelli2011.toml").read_text()
     sc = tmp_path / "radial.toml"

@@ -10,8 +10,6 @@ import pytest
 
 from ionshepherd.beam.camera import read_image
 from ionshepherd.cli import main
-from ionshepherd.io.scenarios.camera import read_image_force as load_image_force_scenario, read_render as load_render_scenario
-from ionshepherd.io.scenario import load_scenario
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "seed001_camera.toml"
 
@@ -171,14 +169,6 @@ def test_force_image_plot(tmp_path, capsys):
     assert main(["force", str(sc), "--image", str(photo), "--plot", str(plot)]) == 0
     assert plot.stat().st_size > 0
     assert "F_z N" in capsys.readouterr().out
-
-
-def test_example_scenario_parses():
-    s = load_scenario(EXAMPLE)
-    r = load_render_scenario(s)
-    assert r.camera.camera.pixels == (1024, 1024) and np.allclose(r.camera.camera.offset_m, [0, 0.2, 0])
-    f = load_image_force_scenario(s)
-    assert f.camera.z0_m == 7.0 and f.projection_distance_m == 0.2
 
 
 @pytest.mark.slow

@@ -1,0 +1,115 @@
+"""The scenario readers (``ionshepherd.io.scenarios``): one reader per command, the keys in one place."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ionshepherd.errors import ScenarioError
+from ionshepherd.io.scenario import Scenario, load_scenario
+from ionshepherd.io.scenarios import (CameraCase, ForceCase, ImageForceCase, RenderCase, read_budget, read_camera,
+                                      read_campaign, read_force, read_image_force, read_render, read_simulation)
+from ionshepherd.io.scenarios import tables
+from tests.commands.test_campaign_cli import _bus
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+def test_camera_example_parses():
+    s = load_scenario(EXAMPLES / "seed001_camera.toml")
+    r = read_render(s)
+    assert isinstance(r, RenderCase)
+    assert r.camera.camera.pixels == (1024, 1024) and np.allclose(r.camera.camera.offset_m, [0, 0.2, 0])
+    f = read_image_force(s)
+    assert isinstance(f, ImageForceCase)
+    assert f.camera.z0_m == 7.0 and f.projection_distance_m == 0.2
+    c = read_camera(s)
+    assert isinstance(c, CameraCase) and c.render.pose.position_m.tolist() == r.pose.position_m.tolist()
+    assert c.image_force.camera.z0_m == 7.0 and c.source == str(EXAMPLES / "seed001_camera.toml")
+    assert len(repr(c)) < 200
+
+
+def test_force_case():
+    fc = read_force(load_scenario(EXAMPLES / "seed001_cylinder.toml"))
+    assert isinstance(fc, ForceCase) and not fc.is_batch and len(fc.poses()) == 1
+    assert repr(fc) == "ForceCase('cylinder', 1 pose(s), method 'contour', contour 'convex')"
+
+
+def test_compound_target_gives_the_debris_mass_and_inertia(tmp_path):
+    # inertia from the parts (the merged mesh of a box and two plates is open: no uniform-solid inertia)
+    cs = read_campaign(load_scenario(_bus(tmp_path)))
+    I = cs.case.inertia_kg_m2
+    assert I.shape == (3, 3) and np.all(np.linalg.eigvalsh(I) > 0)
+    # box 1450 kg (2.2 x 1.8 x 1.8 m) alone: Ixx = 1450 (1.8^2 + 1.8^2) / 12 = 783 kg m^2; the wings at
+    # 3.4 m add about 32 kg x 3.4^2 = 370 kg m^2 about x
+    assert I[0, 0] == pytest.approx(783.0 + 32 * 3.4**2 + 2 * 16 * 4.0**2 / 12, rel=0.05)
+    # [debris] mass_kg omitted: the parts' 1482 kg
+    cs = read_campaign(load_scenario(_bus(tmp_path, debris_mass="")))
+    assert cs.case.budget.debris.mass_kg == pytest.approx(1482.0)
+    # a mismatch above 1 % is refused
+    with pytest.raises(ScenarioError, match=r"\[debris\] mass_kg.*1482"):
+        read_campaign(load_scenario(_bus(tmp_path, debris_mass="mass_kg = 1575.0\n")))
+
+
+def test_the_campaign_reader_does_no_heavy_work():
+    from ionshepherd.mission.campaign_geometry import ForceTableSpec
+
+    cs = read_campaign(load_scenario(EXAMPLES / "tumbling_cylinder.toml"))
+    assert isinstance(cs.case.force_table, ForceTableSpec)
+    assert cs.mode == "averaged" and len(cs.windows_m) == 2 and "2 window(s)" in repr(cs)
+
+
+def test_simulation_and_budget_read_the_same_budget_tables():
+    sc = load_scenario(EXAMPLES / "seed000_relative.toml")
+    bc = read_budget(sc)
+    case = read_simulation(sc)
+    assert case.model.debris.mass_kg == bc.debris.mass_kg and case.model.orbit.mu_m3_s2 == bc.constants.mu_m3_s2
+    assert "controller 'binomial'" in repr(case)
+
+
+#: One reader of each table, the table and a scenario that has it.
+READERS = [
+    (read_force, "beam", "seed001_cylinder.toml", tables.BEAM_KEYS),
+    (read_force, "pose", "seed001_cylinder.toml", tables.POSE_KEYS),
+    (read_force, "force", "seed001_cylinder.toml", tables.FORCE_KEYS),
+    (read_render, "camera", "seed001_camera.toml", tables.CAMERA_KEYS),
+    (read_render, "render", "seed001_camera.toml", tables.RENDER_KEYS),
+    (read_budget, "orbit", "seed000_compensator.toml", tables.ORBIT_KEYS),
+    (read_budget, "shepherd", "seed000_compensator.toml", tables.SHEPHERD_KEYS),
+    (read_budget, "out_of_plane", "seed000_compensator.toml", tables.OUT_OF_PLANE_KEYS),
+    (read_simulation, "simulation", "seed000_relative.toml", tables.SIMULATION_KEYS),
+    (read_campaign, "campaign", "seed000_campaign.toml", tables.CAMPAIGN_KEYS),
+]
+
+
+@pytest.mark.parametrize("reader, table, name, keys", READERS, ids=[r[1] for r in READERS])
+def test_every_reader_refuses_a_key_its_table_does_not_list(reader, table, name, keys):
+    data = load_scenario(EXAMPLES / name).data
+    key = sorted(keys)[0]
+    bad = {**data, table: {**data[table], key + "x": 1.0}}
+    with pytest.raises(ScenarioError, match=rf"\[{table}\] {key}x: unknown key.*did you mean '{key}'"):
+        reader(Scenario(bad, "s.toml"))
+
+
+def test_the_known_tables():
+    assert set(tables.TABLES) == {"orbit", "atmosphere", "shepherd", "debris", "compensator", "out_of_plane"}
+    for t in ("beam", "target", "pose", "force", "camera", "render", "simulation", "campaign", "sweep", *tables.TABLES):
+        assert t in tables.KNOWN_TABLES
+    data = load_scenario(EXAMPLES / "seed001_cylinder.toml").data
+    with pytest.raises(ScenarioError, match=r"\[beem\]: unknown table.*did you mean \[beam\]"):
+        read_force(Scenario({**data, "beem": {}}, "s.toml"))
+
+
+def test_transitional_re_exports():
+    from ionshepherd.commands import budget, campaign, simulate
+    from ionshepherd.io import beam_scenario, camera_scenario
+
+    assert beam_scenario.load_force_scenario is read_force and beam_scenario.ForceScenario is ForceCase
+    assert beam_scenario.BEAM_KEYS is tables.BEAM_KEYS and beam_scenario.KNOWN_TABLES is tables.KNOWN_TABLES
+    assert camera_scenario.load_render_scenario is read_render
+    assert camera_scenario.load_image_force_scenario is read_image_force
+    assert budget.case_from_scenario is read_budget and budget.TABLES is tables.TABLES
+    assert simulate.case_from_scenario_table is read_simulation and simulate.SIMULATION_KEYS is tables.SIMULATION_KEYS
+    assert campaign.campaign_from_scenario is read_campaign and campaign.CAMPAIGN_KEYS is tables.CAMPAIGN_KEYS
