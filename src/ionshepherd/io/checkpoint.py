@@ -38,6 +38,7 @@ def write_checkpoint(path: str | Path, state: CampaignState, digest: str) -> Pat
 
 
 def read_checkpoint(path: str | Path, digest: str) -> CampaignState:
+    """The campaign state of the checkpoint at ``path``; refused unless it was written for ``digest``."""
     p = Path(path)
     if not p.exists():
         raise ScenarioError("--resume", f"checkpoint {str(p)!r} not found", "the --checkpoint file of an earlier run")
