@@ -78,14 +78,14 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs
-    from .beam.force import beam_force, beam_force_batch
-    from .beam.plume import Plume
-    from .beam.projection import Pose
-    from .beam.targets import Target
-    from .errors import IonShepherdError
-    from .io.scenario import load_scenario
-    from .mission.budget import BudgetCase, compute_budget
-    from .mission.campaign import CampaignCase, run_campaign
-    from .orbit.pair import Controller, PairModel
-    from .orbit.simulate import SimulationSettings, simulate
-    from .registry import run_scenario
+    from .beam.force import beam_force, beam_force_batch  # noqa: F401
+    from .beam.plume import Plume  # noqa: F401
+    from .beam.projection import Pose  # noqa: F401
+    from .beam.targets import Target  # noqa: F401
+    from .errors import IonShepherdError  # noqa: F401
+    from .io.scenario import load_scenario  # noqa: F401
+    from .mission.budget import BudgetCase, compute_budget  # noqa: F401
+    from .mission.campaign import CampaignCase, run_campaign  # noqa: F401
+    from .orbit.pair import Controller, PairModel  # noqa: F401
+    from .orbit.simulate import SimulationSettings, simulate  # noqa: F401
+    from .registry import run_scenario  # noqa: F401

@@ -14,8 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..commands.campaign import campaign_from_scenario, plot_campaign
 from ..io.examples import examples_root
+from ..io.plots.campaign import plot_campaign
+from ..io.scenarios.campaign import read_campaign
 from ..io.report import Comparison, Figure, ReportSection, Table
 from ..io.scenario import load_scenario
 from ..mission import budget as _budget
@@ -33,7 +34,7 @@ EXTRA_OOP_NS = 4350.0
 
 
 def _case(name):
-    return campaign_from_scenario(load_scenario(EXAMPLES / name))
+    return read_campaign(load_scenario(EXAMPLES / name))
 
 
 def _bombardelli(out: Path) -> ReportSection:

@@ -17,8 +17,8 @@ from ..beam import targets as T
 from ..beam.force import beam_force
 from ..beam.plume import Plume
 from ..beam.projection import Pose
-from ..io.beam_scenario import load_force_scenario
 from ..io.examples import examples_root
+from ..io.scenarios.beam import read_force
 from ..io.report import Figure, ReportSection, Table
 from ..io.scenario import load_scenario
 
@@ -35,7 +35,7 @@ def _cases():
     out = [("seed 001 cylinder", T.cylinder(2.6, 2.2, 256), Plume.seed001_example(),
             Pose.from_krylov([0, 0, 7], [0, 45, 45]))]
     for name in ("upper_stage.toml", "satellite_bus.toml"):
-        sc = load_force_scenario(load_scenario(EXAMPLES / name))
+        sc = read_force(load_scenario(EXAMPLES / name))
         out.append((sc.target.name, sc.target, sc.plume, sc.poses()[0]))
     return out
 
@@ -117,8 +117,8 @@ def build(out_dir, quick: bool = False) -> list[ReportSection]:
                 "torque rel. change"], rows3)
     figs = []
     try:
-        from ..io.plotting import save_figure
-        from ..io.surface_plots import figure_lit_facets
+        from ..io.plots import save_figure
+        from ..io.plots.surface import figure_lit_facets
 
         name, tg, pl, pose = cases[2]
         r = beam_force(tg, pose, pl, "surface")
