@@ -15,12 +15,12 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 def run(quick: bool) -> dict:
-    from ionshepherd.commands.campaign import campaign_from_scenario
+    from ionshepherd.io.scenarios import read_campaign
     from ionshepherd.io.scenario import load_scenario
     from ionshepherd.mission.campaign import run_campaign, with_changes
 
     out: dict = {}
-    ref = campaign_from_scenario(load_scenario(EXAMPLES / "bombardelli2011.toml")).case
+    ref = read_campaign(load_scenario(EXAMPLES / "bombardelli2011.toml")).case
     t0 = time.perf_counter()
     r = run_campaign(ref)
     out["averaged_reference_case_s"] = time.perf_counter() - t0
@@ -30,7 +30,7 @@ def run(quick: bool) -> dict:
     out["averaged_reference_compensation_mN"] = 1e3 * s["compensator"]["max_compensation_thrust_N"]
     out["averaged_reference_nfev"] = r.nfev
 
-    case = campaign_from_scenario(load_scenario(EXAMPLES / "seed000_campaign.toml")).case
+    case = read_campaign(load_scenario(EXAMPLES / "seed000_campaign.toml")).case
     avg = run_campaign(case)
     if quick:  # ten days from the top, against the averaged model over the same ten days
         case = with_changes(case, max_duration_s=10 * 86400.0)

@@ -17,8 +17,10 @@ import numpy as np
 
 from ionshepherd.orbit.atmosphere import ExponentialAtmosphere
 from ionshepherd.orbit.control import BinomialOutOfPlane
-from ionshepherd.orbit.relative import BallisticBody, ReferenceOrbit
-from ionshepherd.orbit.simulate import Controller, PairModel, SimulationSettings, simulate
+from ionshepherd.orbit.kepler import ReferenceOrbit
+from ionshepherd.orbit.pair import Controller, PairModel
+from ionshepherd.orbit.relative import BallisticBody
+from ionshepherd.orbit.simulate import SimulationSettings, simulate
 
 Z_ACCURACY_M = 1e-6
 TARGET_ORBITS_PER_S = 50.0

@@ -113,7 +113,7 @@ def run(quick: bool) -> dict:
                                                      for c in ("force_N", "torque_Nm")))
         # one-by-one cases: beam_force per case, sweep against a plain loop
         from ionshepherd.beam.force import beam_force
-        from ionshepherd.io.beam_scenario import load_force_scenario
+        from ionshepherd.io.scenarios.beam import read_force
         from ionshepherd.io.scenario import Scenario
 
         m = 200 if quick else 1000
@@ -123,7 +123,7 @@ def run(quick: bool) -> dict:
                                 None, base=sw.base)
         c0 = time.process_time()
         for v in S.case_parameters(one, range(m)):
-            fs = load_force_scenario(Scenario(S.case_scenario(one, v)))
+            fs = read_force(Scenario(S.case_scenario(one, v)))
             beam_force(fs.target, fs.poses()[0], fs.plume)
         plain = time.process_time() - c0
         c0 = time.process_time()

@@ -16,7 +16,7 @@ from ionshepherd.beam.compound import Part, compound, frustum, mass_properties
 from ionshepherd.beam.force import beam_force
 from ionshepherd.beam.projection import Pose
 from ionshepherd.errors import InputError, ScenarioError
-from ionshepherd.io.beam_scenario import load_force_scenario
+from ionshepherd.io.scenarios.beam import read_force
 from ionshepherd.io.scenario import Scenario, load_scenario
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -83,7 +83,7 @@ def test_part_errors():
 
 @pytest.mark.parametrize("name", ["upper_stage.toml", "satellite_bus.toml"])
 def test_examples_load_and_agree(name):
-    sc = load_force_scenario(load_scenario(EXAMPLES / name))
+    sc = read_force(load_scenario(EXAMPLES / name))
     assert sc.target.meta["shape"] == "compound"
     pose = sc.poses()[0]
     s = beam_force(sc.target, pose, sc.plume, "surface")
@@ -96,7 +96,7 @@ def _scenario(parts):
 
 
 def test_scenario_errors_name_the_key():
-    from ionshepherd.io.beam_scenario import target_from_table
+    from ionshepherd.io.scenarios.beam import target_from_table
 
     with pytest.raises(ScenarioError, match=r"parts\[0\].*mass_kg"):
         target_from_table(_scenario([{"shape": "box", "size_m": [1, 1, 1]}]).table("target"))

@@ -21,7 +21,7 @@ from ionshepherd.beam.force import beam_force, force_from_contour
 from ionshepherd.beam.plume import Plume
 from ionshepherd.beam.projection import Pose
 from ionshepherd.errors import GeometryError, InputError
-from ionshepherd.io.beam_scenario import load_force_scenario
+from ionshepherd.io.scenarios.beam import read_force
 from ionshepherd.io.scenario import load_scenario
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -47,7 +47,7 @@ def bus_with_panel_behind():
 
 @pytest.fixture(scope="module")
 def example_bus():
-    return load_force_scenario(load_scenario(EXAMPLES / "satellite_bus.toml"))
+    return read_force(load_scenario(EXAMPLES / "satellite_bus.toml"))
 
 
 # -- cross-method agreement ---------------------------------------------------------------------------

@@ -11,7 +11,7 @@ import pytest
 from ionshepherd.cli import main
 from ionshepherd.errors import IonShepherdError, ScenarioError
 from ionshepherd.io.results import finite_json
-from ionshepherd.io.scenario import Scenario, load_scenario
+from ionshepherd.io.scenario import load_scenario
 from ionshepherd.registry import COMMANDS, Command, run_scenario
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -130,14 +130,18 @@ def test_render_and_force_from_the_photo(capsys, tmp_path):
 
 
 @pytest.mark.slow
-def test_camera_is_the_sweeps_photo_check():
-    from ionshepherd.mission import sweep
-
+def test_camera_is_the_photo_check_the_sweep_runs():
+    # the sweep's "camera" command: render, estimate the force from the photo, compare with the truth
     path = EXAMPLES / "seed001_camera.toml"
     data = tomllib.loads(path.read_text())
     d = same_json(run_scenario(data, "camera", source=str(path), noise_seed=3))
-    assert d == json.loads(json.dumps(sweep._camera_json(Scenario(data, str(path)), noise_seed=3)))
-    assert d["relative_error"] < 0.05 and d["true_contour"] == "convex"
+    truth = same_json(run_scenario(data, "force", source=str(path)))
+    assert d["true_force_N"] == truth["force_N"]  # the truth is the force command's, on the same target and pose
+    assert d["true_contour"] == "convex" == truth["contour"]
+    # docs/camera.md: the offset-corrected photo estimate is within a few 1e-4 of the truth at 1024 px
+    assert d["relative_error"] < 0.05
+    other = same_json(run_scenario(data, "camera", source=str(path), noise_seed=4))
+    assert other["true_force_N"] == d["true_force_N"]
 
 
 def test_a_dict_and_a_scenario(capsys, tmp_path):

@@ -54,7 +54,7 @@ def test_compound_target_gives_the_debris_mass_and_inertia(tmp_path):
 
 
 def test_the_campaign_reader_does_no_heavy_work():
-    from ionshepherd.mission.campaign_geometry import ForceTableSpec
+    from ionshepherd.beam.force.table import ForceTableSpec
 
     cs = read_campaign(load_scenario(EXAMPLES / "tumbling_cylinder.toml"))
     assert isinstance(cs.case.force_table, ForceTableSpec)
@@ -100,16 +100,3 @@ def test_the_known_tables():
     data = load_scenario(EXAMPLES / "seed001_cylinder.toml").data
     with pytest.raises(ScenarioError, match=r"\[beem\]: unknown table.*did you mean \[beam\]"):
         read_force(Scenario({**data, "beem": {}}, "s.toml"))
-
-
-def test_transitional_re_exports():
-    from ionshepherd.commands import budget, campaign, simulate
-    from ionshepherd.io import beam_scenario, camera_scenario
-
-    assert beam_scenario.load_force_scenario is read_force and beam_scenario.ForceScenario is ForceCase
-    assert beam_scenario.BEAM_KEYS is tables.BEAM_KEYS and beam_scenario.KNOWN_TABLES is tables.KNOWN_TABLES
-    assert camera_scenario.load_render_scenario is read_render
-    assert camera_scenario.load_image_force_scenario is read_image_force
-    assert budget.case_from_scenario is read_budget and budget.TABLES is tables.TABLES
-    assert simulate.case_from_scenario_table is read_simulation and simulate.SIMULATION_KEYS is tables.SIMULATION_KEYS
-    assert campaign.campaign_from_scenario is read_campaign and campaign.CAMPAIGN_KEYS is tables.CAMPAIGN_KEYS

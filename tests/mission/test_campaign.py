@@ -30,7 +30,6 @@ from ionshepherd.mission.campaign import (
 from ionshepherd.beam.force.table import build_force_table, constant_force_table
 from ionshepherd.frames import matrix_from_quat, quat_from_matrix
 from ionshepherd.orbit.ephemeris import in_cylindrical_shadow, sun_direction_eci
-from ionshepherd.orbit.atmosphere import ConstantAtmosphere
 
 
 def bombardelli_case(**kw) -> CampaignCase:

@@ -7,7 +7,6 @@ import math
 import numpy as np
 import pytest
 
-from ionshepherd.constants import EARTH_ROTATION_RATE_RAD_S, MU_EARTH_M3_S2
 from ionshepherd.errors import InputError
 from ionshepherd.orbit.atmosphere import (
     VALLADO_TABLE_8_4,

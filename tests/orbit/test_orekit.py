@@ -41,12 +41,8 @@ from scipy.interpolate import CubicSpline  # noqa: E402
 
 from ionshepherd.constants import EARTH_ROTATION_RATE_RAD_S  # noqa: E402
 from ionshepherd.orbit.atmosphere import ConstantAtmosphere, ExponentialAtmosphere  # noqa: E402
-from ionshepherd.orbit.relative import (  # noqa: E402
-    BallisticBody,
-    FrameState,
-    ReferenceOrbit,
-    differential_drag_acceleration_m_s2,
-)
+from ionshepherd.orbit.kepler import FrameState, ReferenceOrbit  # noqa: E402
+from ionshepherd.orbit.relative import BallisticBody, differential_drag_acceleration_m_s2  # noqa: E402
 from ionshepherd.orbit.inertial import simulate_inertial  # noqa: E402
 from ionshepherd.orbit.pair import Controller, PairModel  # noqa: E402
 from ionshepherd.orbit.simulate import SimulationSettings, simulate  # noqa: E402

@@ -11,16 +11,14 @@ from ionshepherd.constants import EARTH_ROTATION_RATE_RAD_S, MU_EARTH_M3_S2
 from ionshepherd.errors import InputError
 from ionshepherd.orbit import atmosphere as atm
 from ionshepherd.orbit.atmosphere import density_function
-from ionshepherd.orbit.kepler import FrameState
+from ionshepherd.orbit.kepler import FrameState, ReferenceOrbit, orbit_rates
 from ionshepherd.orbit.relative import (
     BallisticBody,
-    ReferenceOrbit,
     air_velocity,
     debris_air_velocity_m_s,
     differential_drag_acceleration_m_s2,
     drag_acceleration_m_s2,
     linearised_acceleration_m_s2,
-    orbit_rates,
     shepherd_air_velocity_m_s,
 )
 

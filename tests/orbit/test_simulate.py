@@ -12,7 +12,8 @@ from ionshepherd.errors import InputError
 from ionshepherd.mission import budget
 from ionshepherd.orbit.atmosphere import ConstantAtmosphere, ExponentialAtmosphere
 from ionshepherd.orbit.control import BinomialInPlane, BinomialOutOfPlane, LqrInPlane, choose_omega0
-from ionshepherd.orbit.relative import BallisticBody, ReferenceOrbit
+from ionshepherd.orbit.kepler import ReferenceOrbit
+from ionshepherd.orbit.relative import BallisticBody
 from ionshepherd.orbit.inertial import compare_linear_nonlinear
 from ionshepherd.orbit.pair import Controller, PairModel
 from ionshepherd.orbit.simulate import SimulationSettings, out_of_plane_harmonic_amplitude_m_s2, simulate

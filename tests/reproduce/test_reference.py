@@ -38,8 +38,11 @@ REFERENCE = Path(__file__).resolve().parent / "reference" / "comparisons_quick.j
 #: constant or a grid (those move the numbers by 1e-6 or far more).
 RTOL_OURS = 1e-9
 
-#: Fields compared exactly (strings, booleans, the published constants and tolerances typed in the code).
-EXACT = ("section", "quantity", "unit", "published", "tolerance", "within_tolerance", "source", "note")
+#: Fields compared exactly (strings, booleans, the tolerances typed in the code).  ``published`` is exact
+#: too where it is a number printed in a seed; a few rows compare two of our own results (the campaign
+#: against the budget at the campaign's descent rate), and their "published" column is computed: it
+#: gets ``RTOL_OURS`` like ``ours``.
+EXACT = ("section", "quantity", "unit", "tolerance", "within_tolerance", "source", "note")
 
 
 def _close(a, b, rtol: float, atol: float = 0.0) -> bool:
@@ -71,6 +74,8 @@ def compare_rows(reference: list[dict], rows: list[dict], rtol: float = RTOL_OUR
                 problems.append(f"{where}: {field} {ref[field]!r} -> {row[field]!r}")
         if not _close(ref["ours"], row["ours"], rtol):
             problems.append(f"{where}: ours {ref['ours']!r} -> {row['ours']!r}")
+        if not _close(ref["published"], row["published"], rtol):
+            problems.append(f"{where}: published {ref['published']!r} -> {row['published']!r}")
         # relative_difference = (ours - published) / |published|: a relative change e of ours moves it by
         # e |ours / published| in absolute terms, which is large relative to it when ours ~ published
         pub, ours = ref.get("published"), ref["ours"]
@@ -92,6 +97,8 @@ def test_compare_rows_catches_each_kind_of_change():
     assert any("ours" in p for p in compare_rows(ref, rows))
     rows[5]["ours"] = ref[5]["ours"] * (1 + 1e-11)  # below RTOL_OURS: the same report
     assert compare_rows(ref, rows) == []
+    rows[0]["published"] *= 1 + 1e-7  # a published number retyped wrong
+    assert any("published" in p for p in compare_rows(ref, rows))
     assert compare_rows(ref, rows[:-1]) and compare_rows(ref, rows[::-1])
 
 

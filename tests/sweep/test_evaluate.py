@@ -21,11 +21,11 @@ def test_pose_batch_is_independent_of_the_batch_and_agrees_with_beam_force():
     assert S.evaluate_batch(sw, [9, 3])[1] == rows[3]
     # the vectorised path and the one-pose library path agree
     from ionshepherd.beam.force import beam_force
-    from ionshepherd.io.beam_scenario import load_force_scenario
+    from ionshepherd.io.scenarios.beam import read_force
     from ionshepherd.io.scenario import Scenario
 
     for cid in (5, 20):
-        fs = load_force_scenario(Scenario(S.case_scenario(sw, S.case_parameters(sw, [cid])[0])))
+        fs = read_force(Scenario(S.case_scenario(sw, S.case_parameters(sw, [cid])[0])))
         r = beam_force(fs.target, fs.poses()[0], fs.plume)
         np.testing.assert_allclose(rows[cid]["out:force_N"], r.force_N, rtol=1e-10, atol=1e-15)
 
@@ -50,7 +50,7 @@ def test_failing_cases_are_recorded_and_the_others_run():
 
 
 def test_budget_trade_matches_the_budget_command():
-    from ionshepherd.commands.budget import case_from_scenario, result_to_json
+    from ionshepherd.io.scenarios import read_budget
     from ionshepherd.io.scenario import Scenario
     from ionshepherd.mission.budget import compute_budget
 
@@ -59,13 +59,12 @@ def test_budget_trade_matches_the_budget_command():
                 outputs=["impulse_Ns.with_compensator", "impulse_Ns.saved"])
     rows = S.evaluate_batch(sw, [1])
     sc = load_scenario(BUDGET)
-    ref = result_to_json(compute_budget(case_from_scenario(Scenario(sc.data, sc.source))))
+    ref = compute_budget(read_budget(Scenario(sc.data, sc.source))).as_dict()
     assert rows[0]["out:impulse_Ns.with_compensator"] == ref["impulse_Ns"]["with_compensator"]
     assert 240e3 < rows[0]["out:impulse_Ns.with_compensator"] < 250e3  # seed 000 Table 1: 245 kN s
 
 
 def test_campaign_and_simulate_cases():
-    pytest.importorskip("ionshepherd.commands.campaign")
     sw = _sweep([{"key": "campaign.beam_efficiency", "values": [0.7]}], command="campaign",
                 base=ROOT / "examples" / "bombardelli2011.toml", outputs=["duration_days", "delta_v_m_s"])
     r = S.evaluate_batch(sw, [0])[0]

@@ -11,21 +11,12 @@ from __future__ import annotations
 
 import argparse
 import json
-from typing import Any
 
 from ..io.atomic import prepare_output_dir
 from ..io.results import finite_json
 from ..io.scenario import load_scenario
-from ..io.scenarios.budget import read_budget as case_from_scenario  # noqa: F401  # transitional re-export
-from ..io.scenarios.tables import TABLES  # noqa: F401  # transitional re-export
-from ..io.plots.budget import (  # noqa: F401  # transitional re-export (reproduce, others)
-    cumulative_out_of_plane_impulse,
-    plot_amplitude_vs_omega0,
-    plot_compensation_force,
+from ..io.plots.budget import (
     plot_figures,
-    plot_impulse_per_orbit,
-    plot_total_impulse,
-    plot_usage_coefficients,
 )
 from ..mission.budget import BudgetResult
 from ..registry import COMMANDS
@@ -42,11 +33,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the summary")
     p.add_argument("--plot", metavar="DIR", help="write figures 2, 3, 4, 7, 8 as PNG files into DIR")
     p.set_defaults(func=run)
-
-
-def result_to_json(res: BudgetResult) -> dict[str, Any]:
-    """The ``--json`` object: :meth:`BudgetResult.as_dict` (kept for existing callers; transitional)."""
-    return res.as_dict()
 
 
 def _summary(res: BudgetResult) -> str:

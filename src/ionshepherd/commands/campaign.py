@@ -23,21 +23,14 @@ from dataclasses import replace
 
 from ..errors import ScenarioError
 from ..io.atomic import prepare_output_dir
-from ..io.checkpoint import (  # noqa: F401  # scenario_hash ...: transitional re-exports
+from ..io.checkpoint import (
     check_checkpoint_target,
     read_checkpoint,
     scenario_hash,
     write_checkpoint,
 )
-from ..io.plots.campaign import plot_campaign  # noqa: F401  # transitional re-export
+from ..io.plots.campaign import plot_campaign
 from ..io.scenario import load_scenario
-from ..io.scenarios.campaign import (  # noqa: F401  # transitional re-exports
-    MASS_TOLERANCE,
-    NONCONVEX_SHAPES,
-    CampaignScenario,
-    read_campaign as campaign_from_scenario,
-)
-from ..io.scenarios.tables import CAMPAIGN_KEYS  # noqa: F401  # transitional re-export
 from ..mission.campaign import MODES, CampaignResult, CampaignState
 from ..registry import COMMANDS, campaign_windows
 

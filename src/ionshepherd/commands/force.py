@@ -14,7 +14,7 @@ import sys
 from ..beam.force import METHODS
 from ..beam.projection import CONTOUR_KINDS
 from ..io.scenario import load_scenario
-from ..registry import COMMANDS, as_scenario_error  # noqa: F401  (as_scenario_error: transitional re-export)
+from ..registry import COMMANDS, as_scenario_error
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:

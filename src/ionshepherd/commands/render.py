@@ -15,7 +15,7 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..io.scenario import load_scenario
-from ..registry import COMMANDS, PROJECTION_METHODS as _PROJECTION_METHODS  # noqa: F401
+from ..registry import COMMANDS
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -51,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"{out}: {cam.pixels[0]} x {cam.pixels[1]} px, field of view {fx:.3g} x {fy:.3g} deg, "
               f"target covers {100 * res.covered_fraction:.3g} % of the image ({res.image.rays} rays, {res.image.engine})")
     if res.touches_border:
-        print(f"ionshepherd render: warning: the target touches the image border; widen the field of view",
+        print("ionshepherd render: warning: the target touches the image border; widen the field of view",
               file=sys.stderr)
     return 0
 

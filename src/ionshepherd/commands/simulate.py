@@ -16,16 +16,10 @@ import numpy as np
 
 from ..io.atomic import prepare_output_dir
 from ..io.scenario import load_scenario
-from ..io.scenarios.simulation import (  # noqa: F401  # transitional re-exports
-    BEAM_FORCE_SOURCES,
-    CONTROLLERS,
-    THRUST_MATCH_TOLERANCE,
+from ..io.scenarios.simulation import (
     SimulationCase,
-    beam_force_field_from_scenario,
-    read_simulation as case_from_scenario_table,
 )
-from ..io.scenarios.tables import SIMULATION_KEYS  # noqa: F401  # transitional re-export
-from ..io.plots.simulate import plot_series, plot_simulation  # noqa: F401  (plot_series: transitional re-export)
+from ..io.plots.simulate import plot_simulation
 from ..orbit.simulate import SimulationResult
 from ..registry import COMMANDS
 

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Sequence
 
 from ..errors import IonShepherdError
-from ..io.plots.sweep import plot_hist, plot_line, plot_map, quantity_values  # noqa: F401 - transitional re-export
+from ..io.plots.sweep import plot_hist, plot_line, plot_map, quantity_values
 from ..io.plots.sweep import summary_plots as _summary_figures
 
 

@@ -40,7 +40,7 @@ import numpy as np
 
 from ..constants import EARTH_ROTATION_RATE_RAD_S
 from ..errors import InputError
-from .kepler import FrameState, ReferenceOrbit, orbit_rates
+from .kepler import FrameState
 
 __all__ = [
     "BallisticBody",
@@ -53,10 +53,6 @@ __all__ = [
     "debris_air_velocity_m_s",
     "drag_acceleration_m_s2",
     "differential_drag_acceleration_m_s2",
-    # re-exported from .kepler (the reference orbit the equations are written in)
-    "FrameState",
-    "ReferenceOrbit",
-    "orbit_rates",
 ]
 
 

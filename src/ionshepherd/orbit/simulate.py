@@ -37,9 +37,6 @@ __all__ = [
     "check_linearisation",
     "out_of_plane_disturbance_m_s2",
     "out_of_plane_harmonic_amplitude_m_s2",
-    # re-exported from orbit.pair (the inputs of simulate)
-    "PairModel",
-    "Controller",
 ]
 
 

@@ -9,7 +9,6 @@ compensation thruster 104.2 mN.
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np

@@ -100,7 +100,7 @@ def _values_label(df, key: str) -> np.ndarray:
 
 def plot_line(df, x: str, q: str, path: Path, *, title: str = "") -> Path:
     """Mean of ``q`` against the parameter ``x`` over every other parameter and sample, with min-max and +-1 std."""
-    from ..plotting import pyplot, save_figure
+    from . import pyplot, save_figure
 
     plt = pyplot()
     xv = np.asarray(df[x], dtype=float)
@@ -141,7 +141,7 @@ def _grid_mean(df, x: str, y: str, q: str):
 def plot_map(df, x: str, y: str, q: str, path: Path, *, by: str | None = None, title: str = "",
              contour_levels: Sequence[float] | None = None, cmap: str = "viridis") -> Path:
     """A map of the mean of ``q`` over (``x``, ``y``), one panel per value of ``by``; NaN (failed) cells blank."""
-    from ..plotting import pyplot, save_figure
+    from . import pyplot, save_figure
 
     plt = pyplot()
     groups: list[tuple[str, Any]] = [("", df)]
@@ -175,7 +175,7 @@ def _params(df) -> list[str]:
 def plot_hist(df, q: str, path: Path, *, title: str = "", bins: int = 40, by: str | None = None) -> Path:
     """Distribution of ``q`` over the cases, with its mean, std and 2.5 / 97.5 % quantiles; one
     histogram per value of ``by`` (overlaid) if given."""
-    from ..plotting import pyplot, save_figure
+    from . import pyplot, save_figure
 
     plt = pyplot()
     groups = [("", df)]

@@ -4,7 +4,7 @@ Reads the budget tables through :func:`.budget.read_budget` (``[orbit] descent_r
 optional here, the campaign computes its own descent), optionally ``[beam]`` and ``[target]``
 (:mod:`.beam`: the beam force then follows the debris' attitude and shape) and ``[campaign]``
 (``docs/scenario.md``, section "campaign").  A reader does no heavy work: the force table is a
-:class:`~ionshepherd.mission.campaign_geometry.ForceTableSpec`, built on first use.
+:class:`~ionshepherd.beam.force.table.ForceTableSpec`, built on first use.
 """
 
 from __future__ import annotations
@@ -16,7 +16,9 @@ import numpy as np
 from ...errors import ScenarioError
 from ...frames import KRYLOV_CONVENTIONS, check_rotation_matrix, krylov_matrices
 from ...mission.campaign import IN_PLANE_CONTROLLERS, MODES, CampaignCase
-from ...mission.campaign_geometry import ForceTableSpec, julian_date, solid_inertia_kg_m2
+from ...beam.force.table import ForceTableSpec
+from ...mission.campaign import solid_inertia_kg_m2
+from ...orbit.ephemeris import julian_date
 from ..scenario import Scenario
 from .beam import compound_from_table, plume_from_table, target_from_table
 from .budget import read_budget

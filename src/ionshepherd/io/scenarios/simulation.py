@@ -21,8 +21,10 @@ from ...errors import InputError
 from ...mission import budget
 from ...mission.beam_field import BEAM_FORCE_UPDATES, BeamForceField
 from ...orbit.control import BinomialInPlane, BinomialOutOfPlane, LqrInPlane
-from ...orbit.relative import BallisticBody, ReferenceOrbit
-from ...orbit.simulate import Controller, PairModel, SimulationSettings, check_linearisation
+from ...orbit.kepler import ReferenceOrbit
+from ...orbit.relative import BallisticBody
+from ...orbit.pair import Controller, PairModel
+from ...orbit.simulate import SimulationSettings, check_linearisation
 from ..scenario import Scenario
 from .beam import force_settings_from_table, plume_from_table, poses_from_table, target_from_table
 from .budget import read_budget

@@ -27,7 +27,7 @@ Two fidelities share one :class:`CampaignCase`:
     equations (Vallado, 4th ed., eqs. 9-24; Battin 1999, section 10.5) in the radial/transverse/normal
     form, the average taken over the mean anomaly by the periodic trapezoid rule on the eccentric
     anomaly (spectrally accurate, near-circular and eccentric alike).  At each node: the beam force
-    (the attitude-averaged G of :mod:`.campaign_geometry`, or a constant efficiency), drag on both
+    (the attitude-averaged G of :mod:`ionshepherd.beam.force.table`, or a constant efficiency), drag on both
     bodies relative to the rotating atmosphere, the shadow (thrusters off), and the shepherd's
     thrusters as above.  The formation is assumed perfectly kept, so the shepherd's thrusters supply
     exactly m_s times the debris' perturbing acceleration minus the shepherd's own forces.

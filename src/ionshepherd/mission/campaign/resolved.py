@@ -245,7 +245,7 @@ def _resolved_rhs(case: CampaignCase, w0: float, inplane, eta_ff: float):
 
 def _resolved_samples(case: CampaignCase, Y: np.ndarray) -> dict[str, Any]:
     """Relative-position statistics and attitude extremes from samples Y (n_state, n) of a segment."""
-    r, v, rho, rhod = Y[0:3].T, Y[3:6].T, Y[6:9].T, Y[9:12].T
+    r, v, rho = Y[0:3].T, Y[3:6].T, Y[6:9].T
     x = r / np.linalg.norm(r, axis=1, keepdims=True)
     z = np.cross(r, v)
     z /= np.linalg.norm(z, axis=1, keepdims=True)
