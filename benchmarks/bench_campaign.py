@@ -36,7 +36,7 @@ def run(quick: bool) -> dict:
         case = with_changes(case, max_duration_s=10 * 86400.0)
         avg = run_campaign(case)
     t0 = time.perf_counter()
-    res = run_campaign(case, "resolved")
+    res = run_campaign(case, mode="resolved")
     out["resolved_seed000_s"] = time.perf_counter() - t0
     out["resolved_seed000_simulated_days"] = res.duration_s / 86400
     out["resolved_seed000_status"] = res.status

@@ -60,24 +60,24 @@ def main(argv=None) -> int:
     plume = Plume.seed001_example()
     pose = Pose.from_krylov([0.3, 0.2, 7.0], [10, 60, 20])
     print(f"mesh: {len(tg.faces)} facets; pose B = {pose.position_m.tolist()} m")
-    t_ex, ex = best_time(lambda: beam_force(tg, pose, plume, "surface", shadowing="exact"), 1)
+    t_ex, ex = best_time(lambda: beam_force(tg, pose, plume, method="surface", shadowing="exact"), 1)
     print(f"reference (exact clipping): F = {ex.force_N.tolist()} N, {t_ex * 1e3:.0f} ms, "
           f"{ex.diagnostics['occluded_facets']} of {len(tg.faces)} facets occluded")
     print("\nconical plume, sampled shadowing: tolerance, max level, time per evaluation, actual rel. error, estimate")
     for tol in (1e-2, 1e-3, 1e-4, 3e-5, 1e-5):
-        t, r = best_time(lambda: beam_force(tg, pose, plume, "surface", shadowing="sampled", tolerance=tol), rep)
+        t, r = best_time(lambda: beam_force(tg, pose, plume, method="surface", shadowing="sampled", tolerance=tol), rep)
         err = np.linalg.norm(r.force_N - ex.force_N) / np.linalg.norm(ex.force_N)
         print(f"  tol {tol:7.0e}  L {r.diagnostics['max_level']:2d}  {t * 1e3:8.1f} ms  err {err:9.2e}  "
               f"est {r.diagnostics['error_estimate_relative']:9.2e}  rays {r.diagnostics['rays']}")
-    t_c, c = best_time(lambda: beam_force(tg, pose, plume, "contour", "silhouette"), rep)
+    t_c, c = best_time(lambda: beam_force(tg, pose, plume, method="contour", contour="silhouette"), rep)
     print(f"\nexact silhouette + contour: {t_c * 1e3:.1f} ms per evaluation "
           f"(rel. diff. from surface exact {np.linalg.norm(c.force_N - ex.force_N) / np.linalg.norm(ex.force_N):.1e})")
     ss = Plume(plume.ion_mass_kg, plume.density_m3, plume.velocity_m_s, plume.radius_m, plume.divergence_rad,
                10.0, plume.profile_C, "self-similar")
-    ref = beam_force(tg, pose, ss, "surface", tolerance=1e-6)
+    ref = beam_force(tg, pose, ss, method="surface", tolerance=1e-6)
     print("\nself-similar plume (M0 = 10), sampled, Gauss points: tolerance, time, rel. diff. from tol 1e-6")
     for tol in (1e-2, 1e-3, 1e-4):
-        t, r = best_time(lambda: beam_force(tg, pose, ss, "surface", tolerance=tol), max(1, rep // 2))
+        t, r = best_time(lambda: beam_force(tg, pose, ss, method="surface", tolerance=tol), max(1, rep // 2))
         err = np.linalg.norm(r.force_N - ref.force_N) / np.linalg.norm(ref.force_N)
         print(f"  tol {tol:7.0e}  {t * 1e3:8.1f} ms  diff {err:9.2e}  est {r.diagnostics['error_estimate_relative']:9.2e}"
               f"  chords {r.diagnostics['streamline_chords']}")
@@ -91,20 +91,20 @@ def run(quick: bool) -> dict:
     plume = Plume.seed001_example()
     pose = Pose.from_krylov([0.3, 0.2, 7.0], [10, 60, 20])
     res: dict = {"facets": len(tg.faces)}
-    t_ex, ex = best_time(lambda: beam_force(tg, pose, plume, "surface", shadowing="exact"), 1)
+    t_ex, ex = best_time(lambda: beam_force(tg, pose, plume, method="surface", shadowing="exact"), 1)
     res["surface_exact_clipping_ms"] = t_ex * 1e3
     for tol in (1e-3, 5e-4, 1e-4):
-        t, r = best_time(lambda: beam_force(tg, pose, plume, "surface", shadowing="sampled", tolerance=tol), rep)
+        t, r = best_time(lambda: beam_force(tg, pose, plume, method="surface", shadowing="sampled", tolerance=tol), rep)
         err = np.linalg.norm(r.force_N - ex.force_N) / np.linalg.norm(ex.force_N)
         res[f"surface_sampled_tol{tol:.0e}_ms"] = t * 1e3
         res[f"surface_sampled_tol{tol:.0e}_actual_rel_err"] = float(err)
-    t_c, c = best_time(lambda: beam_force(tg, pose, plume, "contour", "silhouette"), rep)
+    t_c, c = best_time(lambda: beam_force(tg, pose, plume, method="contour", contour="silhouette"), rep)
     res["silhouette_plus_contour_ms"] = t_c * 1e3
     res["silhouette_contour_vs_surface_exact_rel"] = float(np.linalg.norm(c.force_N - ex.force_N) / np.linalg.norm(ex.force_N))
     if not quick:
         ss = Plume(plume.ion_mass_kg, plume.density_m3, plume.velocity_m_s, plume.radius_m, plume.divergence_rad,
                    10.0, plume.profile_C, "self-similar")
-        t, r = best_time(lambda: beam_force(tg, pose, ss, "surface", tolerance=1e-3), 1)
+        t, r = best_time(lambda: beam_force(tg, pose, ss, method="surface", tolerance=1e-3), 1)
         res["self_similar_M10_tol1e-3_ms"] = t * 1e3
         res["self_similar_M10_error_estimate"] = float(r.diagnostics["error_estimate_relative"])
     return res

@@ -54,7 +54,7 @@ def _plain_pose_loop(sw: S.Sweep) -> tuple[float, float]:
     for ids in S.plan_batches(range(len(grid)), sw.effective_batch_size, 1):
         k = grid[ids[0]:ids[-1] + 1]
         beam_force_batch(fs.target, np.broadcast_to(fs.positions_m[0], (len(k), 3)),
-                         krylov_matrices(np.radians(k)), fs.plume, "convex")
+                         krylov_matrices(np.radians(k)), fs.plume, contour="convex")
     return time.perf_counter() - t0, time.process_time() - c0
 
 

@@ -127,11 +127,11 @@ def run_force(case, *, method: str | None = None, contour: str | None = None,
         settings = replace(settings, contour=contour)
     try:
         if case.is_batch:  # every pose at once (vectorised for the contour method's convex hull)
-            batch = beam_force_batch(case.target, case.positions_m, case.rotations, case.plume, settings.contour,
+            batch = beam_force_batch(case.target, case.positions_m, case.rotations, case.plume, contour=settings.contour,
                                      method=settings.method, projection_distance_m=case.projection_distance_m,
                                      concave_ratio=settings.concave_ratio, **settings.method_options())
             return ForceRun(case, settings.method, settings.contour, (), batch)
-        result = beam_force(case.target, case.poses()[0], case.plume, settings.method, settings.contour,
+        result = beam_force(case.target, case.poses()[0], case.plume, method=settings.method, contour=settings.contour,
                             projection_distance_m=case.projection_distance_m, concave_ratio=settings.concave_ratio,
                             **settings.method_options())
     except InputError as exc:
@@ -189,7 +189,7 @@ def run_camera(case, *, noise_seed: int | None = None) -> CameraRun:
     st = fs.settings
     est = cam.force_from_image(img, fs.camera.camera, fs.plume, projection_distance_m=fs.projection_distance_m,
                                method=st.method, **fs.camera.pipeline_options(), **st.method_options())
-    true = beam_force(rs.target, rs.pose, fs.plume, st.method, st.contour, projection_distance_m=fs.projection_distance_m,
+    true = beam_force(rs.target, rs.pose, fs.plume, method=st.method, contour=st.contour, projection_distance_m=fs.projection_distance_m,
                       concave_ratio=st.concave_ratio, **st.method_options())
     return CameraRun(est, true, st.contour, fs.plume.momentum_flux_N)
 
@@ -237,7 +237,7 @@ def run_campaign(scenario, *, mode: str | None = None, state=None, on_segment=No
     from .mission.campaign import run_campaign as _run
 
     _check_choice("--mode", mode, MODES)
-    res = _run(scenario.case, mode or scenario.mode, state=state, on_segment=on_segment, max_segments=max_segments,
+    res = _run(scenario.case, mode=mode or scenario.mode, state=state, on_segment=on_segment, max_segments=max_segments,
                progress=progress)
     return CampaignRun(scenario, res, campaign_windows(scenario, res) if windows else None)
 

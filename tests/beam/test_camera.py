@@ -256,7 +256,7 @@ def test_seed_cylinder_1024_camera_offset_02m_within_1pct():
     (eq. 19 uses one z0 for points at 5.6-8.4 m) each move F_z by under 0.1 %.  Uncorrected, the
     parallax of the 0.2 m offset gives about 1.2 %: more than ten times the corrected error."""
     t, pose, plume = _seed()
-    exact = beam_force(t, pose, plume, "contour", "convex", projection_distance_m=F_PLANE).force_N
+    exact = beam_force(t, pose, plume, method="contour", contour="convex", projection_distance_m=F_PLANE).force_N
     cam = cm.Camera.framing(t, pose, pixels=(1024, 1024), focal_length_m=0.05, offset_m=(0, 0.2, 0), fill=0.9)
     img = cm.render(t, pose, cam)
     res = cm.force_from_image(img, cam, plume, z0_m=7.0, projection_distance_m=F_PLANE)
@@ -289,7 +289,7 @@ def test_known_misalignment_is_corrected():
     error at 512 px, about 1e-3); one that assumes an aligned camera sees the target displaced by
     f tan(1 deg) and errs several times more."""
     t, pose, plume = _seed()
-    exact = beam_force(t, pose, plume, "contour", "convex", projection_distance_m=F_PLANE).force_N
+    exact = beam_force(t, pose, plume, method="contour", contour="convex", projection_distance_m=F_PLANE).force_N
     cam = cm.Camera.framing(t, pose, pixels=(512, 512), fill=0.85, misalignment_deg=(1.0, 0, 0))
     img = cm.render(t, pose, cam)
     good = cm.force_from_image(img, cam, plume, z0_m=7.0, projection_distance_m=F_PLANE)
@@ -316,7 +316,7 @@ def test_lidar_distance_gives_z0():
 def test_resolution_2048_offset_02m():
     """Finer sensor, same criterion with a tighter bound on F_z (the threshold bias halves with the pixel)."""
     t, pose, plume = _seed()
-    exact = beam_force(t, pose, plume, "contour", "convex", projection_distance_m=F_PLANE).force_N
+    exact = beam_force(t, pose, plume, method="contour", contour="convex", projection_distance_m=F_PLANE).force_N
     cam = cm.Camera.framing(t, pose, pixels=(2048, 2048), offset_m=(0, 0.2, 0), fill=0.9)
     res = cm.force_from_image(cm.render(t, pose, cam), cam, plume, z0_m=7.0, projection_distance_m=F_PLANE)
     assert np.linalg.norm(res.force_N - exact) / np.linalg.norm(exact) < 0.01
@@ -326,7 +326,7 @@ def test_resolution_2048_offset_02m():
 # -- noisy photos: speck removal, near-linear region building, the many-blobs warning ------------------------
 def _noisy_seed_photo(N=512, sigma=0.15, seed=7):
     t, pose, plume = _seed()
-    exact = beam_force(t, pose, plume, "contour", "convex", projection_distance_m=F_PLANE).force_N
+    exact = beam_force(t, pose, plume, method="contour", contour="convex", projection_distance_m=F_PLANE).force_N
     cam = cm.Camera((N, N), 10e-6 * 1024 / N, 0.016, np.array([0.0, 0.2, 0.0]))  # the example's camera, scaled
     return cm.render(t, pose, cam, noise_sigma=sigma, seed=seed), cam, plume, exact
 
@@ -427,7 +427,7 @@ def test_torque_with_a_given_centre_of_mass_and_the_estimate():
     centroid's line of sight is off by millimetres laterally, which at F_z = 0.071 N is more than the whole
     torque (4.6e-4 N m): its error exceeds 50 %."""
     t, pose, plume = _seed()
-    ex = beam_force(t, pose, plume, "contour", "convex", projection_distance_m=F_PLANE)
+    ex = beam_force(t, pose, plume, method="contour", contour="convex", projection_distance_m=F_PLANE)
     cam = cm.Camera((512, 512), 20e-6, 0.016, np.array([0.0, 0.2, 0.0]))
     img = cm.render(t, pose, cam)
     given = cm.force_from_image(img, cam, plume, projection_distance_m=F_PLANE, center_of_mass_m=[0, 0, 7.0])

@@ -86,8 +86,8 @@ def test_examples_load_and_agree(name):
     sc = read_force(load_scenario(EXAMPLES / name))
     assert sc.target.meta["shape"] == "compound"
     pose = sc.poses()[0]
-    s = beam_force(sc.target, pose, sc.plume, "surface")
-    c = beam_force(sc.target, pose, sc.plume, "contour", "silhouette")
+    s = beam_force(sc.target, pose, sc.plume, method="surface")
+    c = beam_force(sc.target, pose, sc.plume, method="contour", contour="silhouette")
     assert np.allclose(s.force_N, c.force_N, rtol=1e-9, atol=1e-15)
 
 

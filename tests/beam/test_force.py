@@ -61,7 +61,7 @@ def quad_force(poly, plume, f, truncate=False):
 def test_seed_example_within_five_percent_of_published():
     # seed 001, numerical example: F = [-0.487e-4, 0.689e-4, 0.07] N.  The published figure comes from a
     # coarse grid; with C = 6 the exact value is within 4 % per component (docs/validation.md), so 5 %.
-    r = beam_force(targets.cylinder(2.6, 2.2, 1024), SEED_POSE, PLUME, "contour", "convex")
+    r = beam_force(targets.cylinder(2.6, 2.2, 1024), SEED_POSE, PLUME, method="contour", contour="convex")
     np.testing.assert_allclose(r.force_N, [-0.487e-4, 0.689e-4, 0.07], rtol=0.05)
 
 
@@ -160,12 +160,12 @@ def test_grid_converges_to_the_truncated_exact_force():
     exact = beam_force(t, SEED_POSE, PLUME, truncate_at_divergence=True).force_N
     errs = []
     for I in (25, 200):
-        g = beam_force(t, SEED_POSE, PLUME, "grid", rings=I, sectors=4 * I, projection_distance_m=0.2).force_N
+        g = beam_force(t, SEED_POSE, PLUME, method="grid", rings=I, sectors=4 * I, projection_distance_m=0.2).force_N
         errs.append(abs(g[2] - exact[2]) / exact[2])
     assert errs[1] < errs[0] / 3
     assert errs[1] < 1e-2
     # the "center" rule with true centroids converges faster: 0.1 % at I = 200
-    g = beam_force(t, SEED_POSE, PLUME, "grid", rings=200, sectors=800, node_rule="center",
+    g = beam_force(t, SEED_POSE, PLUME, method="grid", rings=200, sectors=800, node_rule="center",
                    center_rule="centroid").force_N
     assert abs(g[2] - exact[2]) / exact[2] < 1e-3
 
@@ -174,9 +174,9 @@ def test_grid_torque_direct_sum_equals_identity():
     # every elementary force passes through the apex: sum (p - B) x dF = F x B to rounding
     t = targets.cylinder(2.6, 2.2, 64)
     pose = Pose([0.3, 0.2, 7.0], krylov_matrix(0.2, 0.5, 0.9))
-    r = beam_force(t, pose, PLUME, "grid", rings=40, sectors=120)
+    r = beam_force(t, pose, PLUME, method="grid", rings=40, sectors=120)
     np.testing.assert_allclose(r.torque_Nm, np.cross(r.force_N, pose.position_m), rtol=1e-10)
-    rc = beam_force(t, pose, PLUME, "contour")
+    rc = beam_force(t, pose, PLUME, method="contour")
     np.testing.assert_allclose(rc.torque_Nm, np.cross(rc.force_N, pose.position_m), rtol=1e-14)
 
 
@@ -185,8 +185,8 @@ def test_grid_printed_area_rule_is_not_an_area():
     t = targets.plate([2000.0, 2000.0])
     pose = Pose([0, 0, 5.0], np.eye(3))
     I, J = 20, 60
-    exact = beam_force(t, pose, PLUME, "grid", rings=I, sectors=J, area_rule="exact").force_N[2]
-    printed = beam_force(t, pose, PLUME, "grid", rings=I, sectors=J, area_rule="printed").force_N[2]
+    exact = beam_force(t, pose, PLUME, method="grid", rings=I, sectors=J, area_rule="exact").force_N[2]
+    printed = beam_force(t, pose, PLUME, method="grid", rings=I, sectors=J, area_rule="printed").force_N[2]
     dphi1, dphi2 = PLUME.divergence_rad / I, 2 * math.pi / J
     assert printed / exact == pytest.approx(2 * dphi1 / dphi2, rel=1e-12)
 

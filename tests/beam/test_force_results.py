@@ -36,7 +36,7 @@ def _cyl():
 @pytest.mark.parametrize("method, contour, kind", [("contour", "convex", "convex"), ("grid", "concave", "concave"),
                                                    ("surface", "convex", "silhouette")])
 def test_one_schema_for_every_method(method, contour, kind):
-    r = beam_force(_cyl(), POSE, PLUME, method, contour, projection_distance_m=0.2)
+    r = beam_force(_cyl(), POSE, PLUME, method=method, contour=contour, projection_distance_m=0.2)
     d = r.as_dict()
     assert list(d) == KEYS
     json.dumps(d)  # plain JSON
@@ -47,7 +47,7 @@ def test_one_schema_for_every_method(method, contour, kind):
 
 
 def test_surface_without_contour_has_no_contour_kind():
-    r = beam_force(_cyl(), POSE, PLUME, "surface", shadowing="sampled", max_level=2, with_contour=False)
+    r = beam_force(_cyl(), POSE, PLUME, method="surface", shadowing="sampled", max_level=2, with_contour=False)
     assert r.contour is None and r.as_dict()["contour"] is None and r.as_dict()["contour_area_m2"] is None
 
 
@@ -73,16 +73,16 @@ def test_methods_is_a_registry_with_one_signature(monkeypatch):
                            projection_distance_m)
 
     monkeypatch.setitem(METHODS, "twice", twice)
-    r = beam_force(_cyl(), POSE, PLUME, "twice", "silhouette", scale=3.0)
+    r = beam_force(_cyl(), POSE, PLUME, method="twice", contour="silhouette", scale=3.0)
     assert calls == [("silhouette", 1.0, 0.3, 3.0)] and r.method == "twice"
-    np.testing.assert_array_equal(r.force_N, 3.0 * beam_force(_cyl(), POSE, PLUME, "contour", "silhouette").force_N)
+    np.testing.assert_array_equal(r.force_N, 3.0 * beam_force(_cyl(), POSE, PLUME, method="contour", contour="silhouette").force_N)
 
 
 @pytest.mark.parametrize("method, option", [("contour", "rings"), ("grid", "truncate_at_divergence"),
                                             ("surface", "node_rule")])
 def test_an_option_the_method_does_not_take_is_named(method, option):
     with pytest.raises(InputError, match=f"force.{option}: is not an option of the '{method}' method"):
-        beam_force(_cyl(), POSE, PLUME, method, **{option: 1})
+        beam_force(_cyl(), POSE, PLUME, method=method, **{option: 1})
     with pytest.raises(InputError, match=f"force.{option}"):
         beam_force_batch(_cyl(), [[0, 0, 7.0]], [np.eye(3)], PLUME, method=method, **{option: 1})
 
@@ -92,9 +92,9 @@ def test_batch_of_any_method_goes_through_beam_force():
     B = np.array([[0.0, 0.0, 7.0], [0.3, -0.2, 8.0]])
     R = np.stack([POSE.rotation, np.eye(3)])
     for method, opts in (("grid", dict(rings=20, sectors=60)), ("surface", {}), ("contour", {})):
-        b = beam_force_batch(t, B, R, PLUME, "silhouette", method=method, **opts)
+        b = beam_force_batch(t, B, R, PLUME, contour="silhouette", method=method, **opts)
         for i in range(2):
-            r = beam_force(t, Pose(B[i], R[i]), PLUME, method, "silhouette", **opts)
+            r = beam_force(t, Pose(B[i], R[i]), PLUME, method=method, contour="silhouette", **opts)
             np.testing.assert_array_equal(b.force_N[i], r.force_N)
             np.testing.assert_allclose(b.torque_Nm[i], r.torque_Nm, rtol=1e-14, atol=1e-20)
             assert b.intercepted_fraction[i] == r.intercepted_fraction

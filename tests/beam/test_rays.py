@@ -114,10 +114,10 @@ def test_surface_method_falls_back_to_the_same_force(monkeypatch):
         return targets.Target(v, f, "plates", closed=False)
 
     pose, plume = Pose([0.0, 0.0, 7.0], np.eye(3)), Plume.seed001_example()
-    fast = beam_force(scene(), pose, plume, "surface", shadowing="sampled", max_level=5)
+    fast = beam_force(scene(), pose, plume, method="surface", shadowing="sampled", max_level=5)
     monkeypatch.setitem(sys.modules, "embreex", None)
     with pytest.warns(rays.AccelerationWarning):
-        pure = beam_force(scene(), pose, plume, "surface", shadowing="sampled", max_level=5)
+        pure = beam_force(scene(), pose, plume, method="surface", shadowing="sampled", max_level=5)
     assert fast.diagnostics["ray_engine"] == "embree" and pure.diagnostics["ray_engine"] == "triangle"
     assert 0 < fast.diagnostics["undecided_subtriangles"] or fast.diagnostics["mixed_facets"] > 0
     np.testing.assert_allclose(pure.force_N, fast.force_N, rtol=1e-12, atol=0)

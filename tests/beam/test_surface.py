@@ -54,9 +54,9 @@ def example_bus():
 def test_convex_cylinder_matches_contour():
     cyl = T.cylinder(2.6, 2.2, 64)
     pose = Pose.from_krylov([0, 0, 7], [0, 45, 45])
-    s = beam_force(cyl, pose, PLUME, "surface")
+    s = beam_force(cyl, pose, PLUME, method="surface")
     for kind in ("silhouette", "convex"):
-        c = beam_force(cyl, pose, PLUME, "contour", kind)
+        c = beam_force(cyl, pose, PLUME, method="contour", contour=kind)
         assert rel(s.force_N, c.force_N) < 1e-9
         assert rel(s.torque_Nm, c.torque_Nm) < 1e-9
     assert s.intercepted_fraction == pytest.approx(s.force_N[2] / PLUME.momentum_flux_N, rel=1e-12)
@@ -67,8 +67,8 @@ def test_convex_cylinder_matches_contour():
 def test_nonconvex_compound_matches_contour_on_silhouette(example_bus, krylov):
     sc = example_bus
     pose = Pose.from_krylov([0.2, -0.1, 7.0], krylov)
-    s = beam_force(sc.target, pose, sc.plume, "surface")
-    c = beam_force(sc.target, pose, sc.plume, "contour", "silhouette")
+    s = beam_force(sc.target, pose, sc.plume, method="surface")
+    c = beam_force(sc.target, pose, sc.plume, method="contour", contour="silhouette")
     assert rel(s.force_N, c.force_N) < 1e-9
     assert rel(s.torque_Nm, c.torque_Nm) < 1e-9
 
@@ -78,18 +78,18 @@ def test_grid_on_silhouette_matches_surface(example_bus):
     # converges at first order, F_z about 0.5/I low (docs/validation.md): 200 rings -> ~0.3 %
     sc = example_bus
     pose = Pose.from_krylov([0.0, 0.0, 7.0], [10, 20, 55])
-    s = beam_force(sc.target, pose, sc.plume, "surface", truncate_at_divergence=True)
-    c = beam_force(sc.target, pose, sc.plume, "contour", "silhouette", truncate_at_divergence=True)
+    s = beam_force(sc.target, pose, sc.plume, method="surface", truncate_at_divergence=True)
+    c = beam_force(sc.target, pose, sc.plume, method="contour", contour="silhouette", truncate_at_divergence=True)
     assert rel(s.force_N, c.force_N) < 1e-9
-    g = beam_force(sc.target, pose, sc.plume, "grid", "silhouette", rings=200, sectors=720)
+    g = beam_force(sc.target, pose, sc.plume, method="grid", contour="silhouette", rings=200, sectors=720)
     assert g.force_N[2] == pytest.approx(s.force_N[2], rel=1e-2)
 
 
 def test_convex_hull_overestimates_nonconvex(example_bus):
     sc = example_bus
     pose = sc.poses()[0]
-    s = beam_force(sc.target, pose, sc.plume, "surface")
-    h = beam_force(sc.target, pose, sc.plume, "contour", "convex")
+    s = beam_force(sc.target, pose, sc.plume, method="surface")
+    h = beam_force(sc.target, pose, sc.plume, method="contour", contour="convex")
     assert h.force_N[2] > s.force_N[2] * 1.03  # the hull fills the gaps between bus and wings
 
 
@@ -97,11 +97,11 @@ def test_convex_hull_overestimates_nonconvex(example_bus):
 def test_plate_fully_behind_larger_plate_is_dark():
     tg = two_plates(front=(2.0, 2.0), back=(1.0, 1.0), shift=(0, 0))
     pose = Pose([0, 0, 6], np.eye(3))
-    s = beam_force(tg, pose, PLUME, "surface")
+    s = beam_force(tg, pose, PLUME, method="surface")
     lit = s.diagnostics["facet_lit_fraction"]
     assert np.all(lit[2:] == 0) and np.all(lit[:2] == 1)
     front_only = T.Target(tg.vertices_m[:4], tg.faces[:2], "front", False)
-    assert rel(s.force_N, beam_force(front_only, pose, PLUME, "surface").force_N) < 1e-12
+    assert rel(s.force_N, beam_force(front_only, pose, PLUME, method="surface").force_N) < 1e-12
 
 
 def test_plate_partly_behind_plate_against_polygon_difference():
@@ -116,7 +116,7 @@ def test_plate_partly_behind_plate_against_polygon_difference():
     back = shapely.affinity.scale(shapely.box(-0.75, -0.75, 0.75, 0.75), f / zb, f / zb, origin=(0, 0))
     ref = force_from_contour(shapely.union(front, back), PLUME, pose.position_m, projection_distance_m=f)
     ref_back = force_from_contour(back.difference(front), PLUME, pose.position_m, projection_distance_m=f)
-    s = beam_force(tg, pose, PLUME, "surface", projection_distance_m=f)
+    s = beam_force(tg, pose, PLUME, method="surface", projection_distance_m=f)
     assert rel(s.force_N, ref.force_N) < 1e-9
     assert rel(s.diagnostics["facet_force_N"][2:].sum(axis=0), ref_back.force_N) < 1e-9
 
@@ -124,11 +124,11 @@ def test_plate_partly_behind_plate_against_polygon_difference():
 def test_panel_partly_behind_bus_sampled_within_estimate():
     tg = bus_with_panel_behind()
     pose = Pose.from_krylov([0.0, 0.0, 6.0], [5, 10, 0])
-    ex = beam_force(tg, pose, PLUME, "surface")
+    ex = beam_force(tg, pose, PLUME, method="surface")
     lit = ex.diagnostics["facet_lit_fraction"]
     panel = tg.meta["part_index"] == 1
     assert 0.05 < lit[panel].mean() < 0.95  # partly shadowed
-    sm = beam_force(tg, pose, PLUME, "surface", shadowing="sampled", tolerance=1e-4)
+    sm = beam_force(tg, pose, PLUME, method="surface", shadowing="sampled", tolerance=1e-4)
     err = np.linalg.norm(sm.force_N - ex.force_N)
     # the estimate is a heuristic (min(share, 1 - share) |dF| of each sub-triangle still mixed at the
     # deepest level): hold it to a factor 3
@@ -139,8 +139,8 @@ def test_panel_partly_behind_bus_sampled_within_estimate():
 def test_sampled_converges_to_exact():
     tg = two_plates()
     pose = Pose.from_krylov([0.2, 0.1, 6], [10, 20, 5])
-    ex = beam_force(tg, pose, PLUME, "surface")
-    errs = [rel(beam_force(tg, pose, PLUME, "surface", shadowing="sampled", max_level=L).force_N, ex.force_N)
+    ex = beam_force(tg, pose, PLUME, method="surface")
+    errs = [rel(beam_force(tg, pose, PLUME, method="surface", shadowing="sampled", max_level=L).force_N, ex.force_N)
             for L in (4, 10)]
     assert errs[1] < errs[0] and errs[1] < 5e-4
 
@@ -151,10 +151,10 @@ def test_sign_asymmetric_one_sided_panel():
     # outwards, so F_x > 0; its mirror image at -x feels the mirrored force
     slab = T.box([1.0, 1.0, 0.02])
     R = Pose.from_krylov([0, 0, 0], [0, 30, 0]).rotation
-    a = beam_force(slab, Pose([1.0, 0.3, 6.0], R), PLUME, "surface")
+    a = beam_force(slab, Pose([1.0, 0.3, 6.0], R), PLUME, method="surface")
     M = np.diag([-1.0, 1.0, 1.0])
     b = beam_force(T.Target(slab.vertices_m @ M, slab.faces[:, ::-1], "mirror", True),
-                   Pose([-1.0, 0.3, 6.0], M @ R @ M), PLUME, "surface")
+                   Pose([-1.0, 0.3, 6.0], M @ R @ M), PLUME, method="surface")
     assert a.force_N[0] > 0 and a.force_N[1] > 0 and a.force_N[2] > 0
     assert np.allclose(b.force_N, M @ a.force_N, rtol=1e-9, atol=1e-15)
     # torque about B is F x B in the cone: mirrored as a pseudovector
@@ -165,9 +165,9 @@ def test_torque_direct_sum_equals_identity_in_cone(example_bus):
     # Gauss points: torque = sum (p - B) x dF over the points; in the cone p is parallel to U at every point
     sc = example_bus
     pose = sc.poses()[0]
-    g = beam_force(sc.target, pose, sc.plume, "surface", shadowing="sampled", quadrature="gauss", max_level=8)
+    g = beam_force(sc.target, pose, sc.plume, method="surface", shadowing="sampled", quadrature="gauss", max_level=8)
     assert rel(g.torque_Nm, np.cross(g.force_N, pose.position_m)) < 1e-9
-    ex = beam_force(sc.target, pose, sc.plume, "surface")
+    ex = beam_force(sc.target, pose, sc.plume, method="surface")
     assert rel(g.force_N, ex.force_N) < 2e-3  # sampled shadow edges, at max_level 8
 
 
@@ -178,7 +178,7 @@ def test_self_similar_torque_against_direct_sum():
     pl = Plume(pl.ion_mass_kg, pl.density_m3, pl.velocity_m_s, pl.radius_m, pl.divergence_rad, 10.0, 6.0,
                "self-similar")
     pose = Pose.from_krylov([0.5, -0.3, 8.0], [20, 30, 40])
-    s = beam_force(box, pose, pl, "surface")
+    s = beam_force(box, pose, pl, method="surface")
     P = pose.to_thruster(box.vertices_m)
     tri = P[box.faces]
     from ionshepherd.beam.force.surface import _split
@@ -268,12 +268,12 @@ def test_self_similar_torque_against_direct_sum_with_shadowing():
     # 5e-3.  The torque is 10 % away from F x B here, so the test tells the direct sum from the cone's identity.
     tg = bus_with_panel_behind()
     pose = Pose.from_krylov([0.0, 0.0, 6.0], [5, 10, 0])
-    ex = beam_force(tg, pose, PLUME, "surface")
+    ex = beam_force(tg, pose, PLUME, method="surface")
     F, Tq = _stratified_reference(tg, pose, PLUME, 5, 8)
     assert rel(F, ex.force_N) < 2e-3 and rel(Tq, ex.torque_Nm) < 5e-3
     pl = Plume(PLUME.ion_mass_kg, PLUME.density_m3, PLUME.velocity_m_s, PLUME.radius_m, PLUME.divergence_rad,
                25.0, 6.0, "self-similar")
-    s = beam_force(tg, pose, pl, "surface")
+    s = beam_force(tg, pose, pl, method="surface")
     lit = s.diagnostics["facet_lit_fraction"][tg.meta["part_index"] == 1]
     assert 0.05 < lit.mean() < 0.95  # partly shadowed along the curved streamlines
     F, Tq = _stratified_reference(tg, pose, pl, 5, 8)
@@ -289,8 +289,8 @@ def test_rotation_about_beam_axis(model):
     pose = Pose.from_krylov([0.4, -0.2, 7.0], [5, 10, 20])
     g = math.radians(37.0)
     Rz = np.array([[math.cos(g), -math.sin(g), 0], [math.sin(g), math.cos(g), 0], [0, 0, 1]])
-    a = beam_force(tg, pose, pl, "surface")
-    b = beam_force(tg, Pose(Rz @ pose.position_m, Rz @ pose.rotation), pl, "surface")
+    a = beam_force(tg, pose, pl, method="surface")
+    b = beam_force(tg, Pose(Rz @ pose.position_m, Rz @ pose.rotation), pl, method="surface")
     # The plume is axisymmetric and the rays are cast in the body frame, so the rotated problem is the same
     # problem: exact clipping differs by shapely's 1e-12 snap grid (1e-9, as elsewhere); the sampled mode
     # (self-similar) tests the same body-frame sample points along the same body-frame streamlines and refines
@@ -306,10 +306,10 @@ def test_rotation_about_beam_axis(model):
 def test_self_similar_tends_to_conical():
     cyl = T.cylinder(2.6, 2.2, 64)
     pose = Pose.from_krylov([0, 0, 7], [0, 45, 45])
-    c = beam_force(cyl, pose, PLUME, "surface")
+    c = beam_force(cyl, pose, PLUME, method="surface")
     pl = Plume(PLUME.ion_mass_kg, PLUME.density_m3, PLUME.velocity_m_s, PLUME.radius_m, PLUME.divergence_rad,
                1e5, 6.0, "self-similar")
-    s = beam_force(cyl, pose, pl, "surface")
+    s = beam_force(cyl, pose, pl, method="surface")
     # at M0 = 1e5 the similarity function departs from the cone by ~1e-9; what is left is Gauss quadrature
     assert rel(s.force_N, c.force_N) < 1e-5
     assert s.diagnostics["streamline_chords"] == 1
@@ -320,7 +320,7 @@ def test_self_similar_streamline_shadowing_differs_from_straight_rays():
     pose = Pose.from_krylov([0.2, 0.1, 6], [10, 20, 5])
     pl = Plume(PLUME.ion_mass_kg, PLUME.density_m3, PLUME.velocity_m_s, PLUME.radius_m, PLUME.divergence_rad,
                10.0, 6.0, "self-similar")
-    s = beam_force(tg, pose, pl, "surface")
+    s = beam_force(tg, pose, pl, method="surface")
     assert s.diagnostics["streamline_chords"] > 1
     lit = s.diagnostics["facet_lit_fraction"]
     assert 0 < lit[2] < 1
@@ -330,28 +330,28 @@ def test_accommodation_adds_normal_push():
     pl = PLUME
     p = T.plate([1.0, 1.0])
     pose = Pose([0.0, 0.0, 6.0], np.eye(3))
-    a = beam_force(p, pose, pl, "surface")
+    a = beam_force(p, pose, pl, method="surface")
     eps = 0.04
-    b = beam_force(p, pose, pl, "surface", accommodation=1.0, energy_ratio=eps)
+    b = beam_force(p, pose, pl, method="surface", accommodation=1.0, energy_ratio=eps)
     # a beam-normal plate near the axis: the extra push is (2/3) sqrt(eps) |U|/u_z of F_z, |U|/u_z < 1.01
     ratio = b.force_N[2] / a.force_N[2] - 1
     assert (2 / 3) * math.sqrt(eps) < ratio < (2 / 3) * math.sqrt(eps) * 1.01
-    assert beam_force(p, pose, pl, "surface", accommodation=0.0, energy_ratio=eps).force_N[2] == a.force_N[2]
+    assert beam_force(p, pose, pl, method="surface", accommodation=0.0, energy_ratio=eps).force_N[2] == a.force_N[2]
 
 
 # -- errors ---------------------------------------------------------------------------------------------
 def test_bad_inputs():
     cyl = T.cylinder(2.6, 2.2, 32)
     with pytest.raises(GeometryError, match="behind the cone apex"):
-        beam_force(cyl, Pose([0, 0, 0.5], np.eye(3)), PLUME, "surface")
+        beam_force(cyl, Pose([0, 0, 0.5], np.eye(3)), PLUME, method="surface")
     with pytest.raises(GeometryError, match="near region"):
-        beam_force(T.box([0.2, 0.2, 0.2]), Pose([0, 0, 0.3], np.eye(3)), PLUME.with_model("self-similar"), "surface")
+        beam_force(T.box([0.2, 0.2, 0.2]), Pose([0, 0, 0.3], np.eye(3)), PLUME.with_model("self-similar"), method="surface")
     with pytest.raises(InputError, match="shadowing"):
-        beam_force(cyl, Pose([0, 0, 7], np.eye(3)), PLUME.with_model("self-similar"), "surface", shadowing="exact")
+        beam_force(cyl, Pose([0, 0, 7], np.eye(3)), PLUME.with_model("self-similar"), method="surface", shadowing="exact")
     with pytest.raises(InputError, match="tolerance"):
-        beam_force(cyl, Pose([0, 0, 7], np.eye(3)), PLUME, "surface", tolerance=0)
+        beam_force(cyl, Pose([0, 0, 7], np.eye(3)), PLUME, method="surface", tolerance=0)
     with pytest.raises(InputError, match="accommodation"):
-        beam_force(cyl, Pose([0, 0, 7], np.eye(3)), PLUME, "surface", accommodation=2.0)
+        beam_force(cyl, Pose([0, 0, 7], np.eye(3)), PLUME, method="surface", accommodation=2.0)
     v = np.array(cyl.vertices_m)
     v[0, 0] = np.nan
     with pytest.raises(GeometryError, match="NaN"):
@@ -359,7 +359,7 @@ def test_bad_inputs():
     v = np.array(cyl.vertices_m)
     bad = T.Target(v, np.vstack([cyl.faces, [[0, 0, 1]]]), "degenerate", False)
     with pytest.raises(GeometryError, match="zero area"):
-        beam_force(bad, Pose([0, 0, 7], np.eye(3)), PLUME, "surface")
+        beam_force(bad, Pose([0, 0, 7], np.eye(3)), PLUME, method="surface")
 
 
 def test_cli_surface_json_and_plot(tmp_path, capsys):

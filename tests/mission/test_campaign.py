@@ -111,9 +111,9 @@ def test_averaged_resume_is_bit_for_bit():
 
 def test_resolved_resume_is_bit_for_bit():
     case = seed000_case(start_m=400e3, end_m=340e3, segment_s=3000.0, max_duration_s=9000.0)
-    full = run_campaign(case, "resolved")
-    part = run_campaign(case, "resolved", max_segments=1)
-    rest = run_campaign(case, "resolved", state=CampaignState.from_arrays(part.state.to_arrays()))
+    full = run_campaign(case, mode="resolved")
+    part = run_campaign(case, mode="resolved", max_segments=1)
+    rest = run_campaign(case, mode="resolved", state=CampaignState.from_arrays(part.state.to_arrays()))
     assert full.status == rest.status == "stopped: max_duration_s reached before the end altitude"
     assert not full.complete and not rest.complete and not full.paused
     for k in full.history:
@@ -124,7 +124,7 @@ def test_resume_refuses_other_mode():
     case = seed000_case()
     part = run_campaign(case, max_segments=1)
     with pytest.raises(InputError, match="mode"):
-        run_campaign(case, "resolved", state=part.state)
+        run_campaign(case, mode="resolved", state=part.state)
 
 
 def test_averaged_matches_resolved_window():
@@ -233,7 +233,7 @@ def test_free_target_needs_inertia():
 def test_resolved_seed000_whole_campaign_agrees_with_averaged():
     case = seed000_case()
     avg = run_campaign(case)
-    res = run_campaign(case, "resolved")
+    res = run_campaign(case, mode="resolved")
     assert res.duration_s == pytest.approx(avg.duration_s, rel=5e-3)
     assert res.impulse_Ns["compensation"] == pytest.approx(avg.impulse_Ns["compensation"], rel=2e-2)
 

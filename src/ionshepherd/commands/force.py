@@ -69,14 +69,14 @@ def _plot(args, res) -> None:
             from ..io.plots.surface import figure_lit_facets
 
             if first is None:
-                first = beam_force(sc.target, pose, sc.plume, "surface", projection_distance_m=sc.projection_distance_m)
+                first = beam_force(sc.target, pose, sc.plume, method="surface", projection_distance_m=sc.projection_distance_m)
             save_figure(figure_lit_facets(sc.target, pose, first), args.plot, overwrite=args.overwrite)
             return
         from ..io.plots.beam import figure_force
 
         if first is None:
             st = sc.settings
-            first = beam_force(sc.target, pose, sc.plume, res.method, res.contour,
+            first = beam_force(sc.target, pose, sc.plume, method=res.method, contour=res.contour,
                                projection_distance_m=sc.projection_distance_m,
                                **_method_options(st, res.method))
         save_figure(figure_force(sc.target, pose, sc.plume, first, res.contour), args.plot, overwrite=args.overwrite)

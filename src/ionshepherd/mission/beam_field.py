@@ -111,7 +111,7 @@ class BeamForceField:
             raise InputError("nominal_position_m", f"got {list(Ln)}", "the debris' nominal position, away from the shepherd")
         R = basis_from_direction(Ln)
         object.__setattr__(self, "rotation", R)
-        res = beam_force(self.target, self.pose, self.plume, self.method, self.contour,
+        res = beam_force(self.target, self.pose, self.plume, method=self.method, contour=self.contour,
                          projection_distance_m=self.projection_distance_m, concave_ratio=self.concave_ratio,
                          **self.method_options)
         object.__setattr__(self, "nominal_result", res)
@@ -148,8 +148,8 @@ class BeamForceField:
         if self.method == "contour":
             opts = {k: v for k, v in self.method_options.items() if k == "truncate_at_divergence"}
             return np.asarray(beam_force_batch(self.target, B, np.broadcast_to(rot, (len(B), 3, 3)), self.plume,
-                                               self.contour, concave_ratio=self.concave_ratio, **opts).force_N)
-        return np.array([beam_force(self.target, Pose(b, rot), self.plume, self.method, self.contour,
+                                               contour=self.contour, concave_ratio=self.concave_ratio, **opts).force_N)
+        return np.array([beam_force(self.target, Pose(b, rot), self.plume, method=self.method, contour=self.contour,
                                     projection_distance_m=self.projection_distance_m,
                                     concave_ratio=self.concave_ratio, **self.method_options).force_N for b in B])
 

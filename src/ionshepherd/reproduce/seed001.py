@@ -29,10 +29,10 @@ def _example():
 def build(out_dir: Path, quick: bool = False) -> list[ReportSection]:
     plume, pose = _example()
     cyl = targets.cylinder(2.6, 2.2, 1024)
-    exact = beam_force(cyl, pose, plume, "contour", "convex", projection_distance_m=F_PLANE_M)
-    exact_t = beam_force(cyl, pose, plume, "contour", "convex", projection_distance_m=F_PLANE_M,
+    exact = beam_force(cyl, pose, plume, method="contour", contour="convex", projection_distance_m=F_PLANE_M)
+    exact_t = beam_force(cyl, pose, plume, method="contour", contour="convex", projection_distance_m=F_PLANE_M,
                          truncate_at_divergence=True)
-    grid = beam_force(cyl, pose, plume, "grid", "convex", projection_distance_m=F_PLANE_M, rings=100, sectors=360)
+    grid = beam_force(cyl, pose, plume, method="grid", contour="convex", projection_distance_m=F_PLANE_M, rings=100, sectors=360)
 
     sec = ReportSection(
         "Seed 001: the force on the example cylinder (P10)",
@@ -85,12 +85,12 @@ def build(out_dir: Path, quick: bool = False) -> list[ReportSection]:
     levels = [(10, 36), (25, 90), (50, 180), (100, 360), (200, 720)] + ([] if quick else [(400, 1440), (800, 2880)])
     t0 = time.perf_counter()
     for _ in range(20):
-        beam_force(cyl, pose, plume, "contour", projection_distance_m=F_PLANE_M, truncate_at_divergence=True)
+        beam_force(cyl, pose, plume, method="contour", projection_distance_m=F_PLANE_M, truncate_at_divergence=True)
     t_exact = (time.perf_counter() - t0) / 20
     for rule, centre in (("all", "nodes"), ("center", "centroid")):
         for I, J in levels:
             t0 = time.perf_counter()
-            g = beam_force(cyl, pose, plume, "grid", projection_distance_m=F_PLANE_M, rings=I, sectors=J,
+            g = beam_force(cyl, pose, plume, method="grid", projection_distance_m=F_PLANE_M, rings=I, sectors=J,
                            node_rule=rule, center_rule=centre)
             dt = time.perf_counter() - t0
             err = np.abs(g.force_N - exact_t.force_N) / np.abs(exact_t.force_N)
@@ -105,7 +105,7 @@ def build(out_dir: Path, quick: bool = False) -> list[ReportSection]:
     # figures 3 and 4
     fig3 = figure_target_in_thruster_frame(targets.cylinder(2.6, 2.2, 64), pose, plume)
     save_figure(fig3, out_dir / "seed001_fig3_target.png")
-    coarse = beam_force(cyl, pose, plume, "grid", projection_distance_m=F_PLANE_M, rings=20, sectors=36)
+    coarse = beam_force(cyl, pose, plume, method="grid", projection_distance_m=F_PLANE_M, rings=20, sectors=36)
     fig4 = figure_contour_and_elements(coarse, plume, rings=20, sectors=36)
     save_figure(fig4, out_dir / "seed001_fig4_contour.png")
     sec.figures.append(Figure("seed001_fig3_target.png", "Seed 001, figure 3: the target in the thruster frame"))

@@ -42,7 +42,7 @@ def _setup():
 
 
 def _exact(cyl, pose, plume) -> np.ndarray:
-    return beam_force(cyl, pose, plume, "contour", "convex", projection_distance_m=F_PLANE_M).force_N
+    return beam_force(cyl, pose, plume, method="contour", contour="convex", projection_distance_m=F_PLANE_M).force_N
 
 
 def _errors(F, E) -> tuple[float, float, float]:

@@ -52,15 +52,15 @@ def build(out_dir, quick: bool = False) -> list[ReportSection]:
     grids = [(100, 360)] if quick else [(100, 360), (400, 1440), (1000, 3600)]
     lateral = {}  # target -> (full, truncated) lateral force
     for name, tg, pl, pose in cases:
-        ref = beam_force(tg, pose, pl, "surface")  # exact clipping, conical
+        ref = beam_force(tg, pose, pl, method="surface")  # exact clipping, conical
         # the same, counting only the ions inside the divergence cone, as the grid does
-        ref_tr = beam_force(tg, pose, pl, "surface", truncate_at_divergence=True)
+        ref_tr = beam_force(tg, pose, pl, method="surface", truncate_at_divergence=True)
         res = {
-            "contour, convex hull": beam_force(tg, pose, pl, "contour", "convex"),
-            "contour, exact silhouette": beam_force(tg, pose, pl, "contour", "silhouette"),
-            **{f"grid {i}x{j}, silhouette (cone-cut)": beam_force(tg, pose, pl, "grid", "silhouette", rings=i,
+            "contour, convex hull": beam_force(tg, pose, pl, method="contour", contour="convex"),
+            "contour, exact silhouette": beam_force(tg, pose, pl, method="contour", contour="silhouette"),
+            **{f"grid {i}x{j}, silhouette (cone-cut)": beam_force(tg, pose, pl, method="grid", contour="silhouette", rings=i,
                                                                   sectors=j) for i, j in grids},
-            "surface, sampled 1e-4": beam_force(tg, pose, pl, "surface", shadowing="sampled", tolerance=1e-4),
+            "surface, sampled 1e-4": beam_force(tg, pose, pl, method="surface", shadowing="sampled", tolerance=1e-4),
             "surface, exact, truncated at the divergence cone": ref_tr,
             "surface, exact (reference)": ref,
         }
@@ -92,9 +92,9 @@ def build(out_dir, quick: bool = False) -> list[ReportSection]:
             p = Pose(np.array([pose.position_m[0], pose.position_m[1], d]), pose.rotation)
             if p.to_thruster(tg.vertices_m)[:, 2].min() < 1.0:  # the 7 m stage does not fit at 5 m
                 continue
-            con = beam_force(tg, p, pl, "surface")
+            con = beam_force(tg, p, pl, method="surface")
             for M in machs:
-                ss = beam_force(tg, p, _with_mach(pl, M), "surface", tolerance=1e-2 if quick else 1e-3)
+                ss = beam_force(tg, p, _with_mach(pl, M), method="surface", tolerance=1e-2 if quick else 1e-3)
                 rows2.append([name, d, M, float(con.force_N[2]), float(ss.force_N[2]),
                               float(ss.force_N[2] / con.force_N[2] - 1), _rel(ss.force_N[:2], con.force_N[:2]),
                               _rel(ss.torque_Nm, con.torque_Nm), float(ss.diagnostics["error_estimate_relative"]),
@@ -107,9 +107,9 @@ def build(out_dir, quick: bool = False) -> list[ReportSection]:
     # -- accommodation
     rows3 = []
     name, tg, pl, pose = cases[2]
-    base = beam_force(tg, pose, pl, "surface")
+    base = beam_force(tg, pose, pl, method="surface")
     for alpha, eps in ((1.0, 0.01), (1.0, 0.1), (0.5, 0.1), (1.0, 1.0)):
-        r = beam_force(tg, pose, pl, "surface", accommodation=alpha, energy_ratio=eps)
+        r = beam_force(tg, pose, pl, method="surface", accommodation=alpha, energy_ratio=eps)
         rows3.append([name, alpha, eps, float(r.force_N[2] / base.force_N[2] - 1), _rel(r.force_N[:2], base.force_N[:2]),
                       _rel(r.torque_Nm, base.torque_Nm)])
     t3 = Table("seed001_surface_accommodation", "Diffuse re-emission (off in the seed): change against pure absorption",
@@ -121,7 +121,7 @@ def build(out_dir, quick: bool = False) -> list[ReportSection]:
         from ..io.plots.surface import figure_lit_facets
 
         name, tg, pl, pose = cases[2]
-        r = beam_force(tg, pose, pl, "surface")
+        r = beam_force(tg, pose, pl, method="surface")
         save_figure(figure_lit_facets(tg, pose, r), out_dir / "seed001_surface_lit_bus.png")
         figs.append(Figure("seed001_surface_lit_bus.png", f"{name}: lit share of each facet (surface method)"))
     except Exception as exc:  # plotting is an extra; the tables stand without it

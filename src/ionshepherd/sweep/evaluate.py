@@ -185,7 +185,7 @@ def _force_pose_table(sweep: Sweep, ids: list[int]):
 
     def run(idx: np.ndarray) -> None:
         R = krylov_matrices(np.radians(kry[idx]), conv)
-        b = beam_force_batch(fs.target, pos[idx], R, fs.plume, st.contour,
+        b = beam_force_batch(fs.target, pos[idx], R, fs.plume, contour=st.contour,
                              truncate_at_divergence=st.truncate_at_divergence, concave_ratio=st.concave_ratio)
         F[idx] = b.force_N
 

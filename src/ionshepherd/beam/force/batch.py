@@ -24,8 +24,8 @@ def beam_force_batch(
     positions_m,
     rotations,
     plume: Plume,
-    contour: str = "convex",
     *,
+    contour: str = "convex",
     method: str = "contour",
     projection_distance_m: float = DEFAULT_PROJECTION_DISTANCE_M,
     concave_ratio: float = 0.3,
@@ -66,7 +66,7 @@ def beam_force_batch(
         F = _convex_contour_forces(target, B, R, plume, f, bool(method_options.get("truncate_at_divergence", False)))
         torque = np.cross(F, B)
     else:
-        res = [beam_force(target, Pose(B[i], R[i]), plume, method, contour, projection_distance_m=f,
+        res = [beam_force(target, Pose(B[i], R[i]), plume, method=method, contour=contour, projection_distance_m=f,
                           concave_ratio=concave_ratio, **method_options) for i in range(len(B))]
         F = np.array([r.force_N for r in res], dtype=float).reshape(-1, 3)
         if method == "contour":

@@ -217,7 +217,7 @@ def build_force_table(target, plume, distances_m, *, step_deg: float = 5.0, cont
     G = np.empty((len(D), nt, npz, 3))
     for k, d in enumerate(D):
         B = np.tile([0.0, 0.0, float(d)], (len(u), 1))
-        res = beam_force_batch(target, B, R, plume, contour)
+        res = beam_force_batch(target, B, R, plume, contour=contour)
         Fb = np.einsum("pji,pj->pi", R, res.force_N) / plume.momentum_flux_N
         G[k] = Fb.reshape(nt, npz, 3)
     return ForceTable(t, p, D, G, getattr(target, "name", "target"))

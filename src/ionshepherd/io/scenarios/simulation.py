@@ -20,7 +20,7 @@ from ...beam.projection import Pose
 from ...errors import InputError
 from ...mission import budget
 from ...mission.beam_field import BEAM_FORCE_UPDATES, BeamForceField
-from ...orbit.control import BinomialInPlane, BinomialOutOfPlane, LqrInPlane
+from ...orbit.control import BinomialInPlane, BinomialOutOfPlane, LqrInPlane, forced_amplitude_m, impulse_per_orbit_Ns
 from ...orbit.kepler import ReferenceOrbit
 from ...orbit.relative import BallisticBody
 from ...orbit.pair import Controller, PairModel
@@ -71,8 +71,8 @@ class SimulationCase:
             "orbital_rate_rad_s": om,
             "phi_m_s2": phi,
             "controller": self.controller.name,
-            "formula_amplitude_m": phi / (w0**2 + om**2),
-            "formula_impulse_per_orbit_Ns": 4 * self.model.shepherd.mass_kg * phi / om,
+            "formula_amplitude_m": float(forced_amplitude_m(phi, w0, om)),  # seed 000, eq. (9)
+            "formula_impulse_per_orbit_Ns": float(impulse_per_orbit_Ns(self.model.shepherd.mass_kg, phi, om)),  # eq. (12)
             "beam_force_source": self.beam_force_source,
             "beam_force_N": [float(v) for v in self.model.beam_force_N],
             "main_thrust_force_N": [float(v) for v in self.model.main_thrust_force_N],

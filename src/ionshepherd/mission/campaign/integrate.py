@@ -140,7 +140,7 @@ def _segment(case: CampaignCase, mode: str, t0: float, y0: np.ndarray, t1: float
 
 
 
-def run_campaign(case: CampaignCase, mode: str = "averaged", *, state: CampaignState | None = None,
+def run_campaign(case: CampaignCase, *, mode: str = "averaged", state: CampaignState | None = None,
                  on_segment: Callable[[CampaignState], None] | None = None, max_segments: int | None = None,
                  progress: Callable[[float], None] | None = None, altitude_m: float | None = None,
                  duration_s: float | None = None) -> CampaignResult:
@@ -225,8 +225,8 @@ def run_windows(case: CampaignCase, altitudes_m, duration_s: float) -> list[Wind
         if not (bc.end_altitude_m < h <= bc.start_altitude_m):
             raise InputError("windows_km", f"{h / 1e3:g} km is outside the descent",
                              "altitudes between end_altitude_km and start_altitude_km")
-        avg = run_campaign(case, "averaged", altitude_m=h, duration_s=duration_s)
-        res = run_campaign(case, "resolved", altitude_m=h, duration_s=duration_s)
+        avg = run_campaign(case, mode="averaged", altitude_m=h, duration_s=duration_s)
+        res = run_campaign(case, mode="resolved", altitude_m=h, duration_s=duration_s)
 
         def rates(r):
             d = r.duration_s
