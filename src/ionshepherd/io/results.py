@@ -93,6 +93,20 @@ class ForceRun:
         """The force library's one schema: :meth:`ForceResult.as_dict` (one pose) or :meth:`BatchForceResult.as_dict`."""
         return finite_json(self.batch.as_dict() if self.batch is not None else self.first.as_dict())
 
+    def to_dataframe(self):
+        """One row per pose: position, force, torque, share (:meth:`~ionshepherd.beam.force.BatchForceResult.to_dataframe`)."""
+        if self.batch is not None:
+            return self.batch.to_dataframe()
+        import pandas as pd
+
+        d = self.first.as_dict()
+        row = {f"{c}_m": v for c, v in zip("xyz", self.case.positions_m[0])}
+        row.update({f"force_{c}_N": v for c, v in zip("xyz", d["force_N"])})
+        row.update({f"torque_{c}_Nm": v for c, v in zip("xyz", d["torque_Nm"])})
+        row.update(intercepted_fraction=d["intercepted_fraction"],
+                   momentum_transfer_efficiency=d["momentum_transfer_efficiency"])
+        return pd.DataFrame([row])
+
     def __repr__(self) -> str:
         return (f"ForceRun({self.case.target.name!r}, {len(self.case.positions_m)} pose(s), {self.method}, "
                 f"{self.contour})")
@@ -192,6 +206,10 @@ class SimulationRun:
         d["case"] = self.case.derived()
         return finite_json(d)
 
+    def to_dataframe(self):
+        """The sampled series (:meth:`~ionshepherd.orbit.simulate.SimulationResult.to_dataframe`)."""
+        return self.result.to_dataframe()
+
     def __repr__(self) -> str:
         r = self.result
         return (f"SimulationRun({self.case!r}, {r.times_s[-1] / r.period_s:.2f} periods, "
@@ -236,6 +254,10 @@ class CampaignRun:
         if self.windows:
             d["windows"] = self.window_dicts()
         return finite_json(d)
+
+    def to_dataframe(self):
+        """The campaign's history, one row per segment (:meth:`~ionshepherd.mission.campaign.CampaignResult.to_dataframe`)."""
+        return self.result.to_dataframe()
 
     def __repr__(self) -> str:
         return f"CampaignRun({self.result!r}, {len(self.windows or ())} window(s))"
