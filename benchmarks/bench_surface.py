@@ -51,6 +51,70 @@ def best_time(fn, repeat: int) -> tuple[float, object]:
     return best, out
 
 
+def reference_occluder_pieces(polys, xy, q, s2, scale, diag):
+    """The exact mode's occluders as computed before the speed work (kept as the benchmark's baseline):
+    GEOS intersects every ordered pair that an STR tree's ``intersects`` predicate returns, touching
+    neighbours included, and the depth test runs pair by pair."""
+    import shapely
+
+    from ionshepherd.beam.force.surface.exact import _clip_halfplane
+
+    tree = shapely.STRtree(polys)
+    ii, jj = tree.query(polys, predicate="intersects")
+    m = ii != jj
+    ii, jj = ii[m], jj[m]
+    occ: dict = {}
+    if not len(ii):
+        return occ
+    inter = shapely.intersection(polys[ii], polys[jj])
+    area = shapely.area(inter)
+    big = area > 1e-13 * np.abs(s2[ii]) + 1e-28 * scale * scale
+    ii, jj, inter = ii[big], jj[big], inter[big]
+    qmag = np.abs(q).max(axis=1)
+    for a_, b_, g in zip(ii, jj, inter):
+        c = q[b_] - q[a_]
+        if isinstance(g, shapely.Polygon):
+            coords = np.asarray(shapely.get_exterior_ring(g).coords)[:-1]
+        else:
+            parts = [p for p in shapely.get_parts(g) if isinstance(p, shapely.Polygon)]
+            if not parts:
+                continue
+            coords = np.asarray(max(parts, key=lambda p: p.area).exterior.coords)[:-1]
+        tol = 1e-12 * max(qmag[a_], qmag[b_])
+        sv = coords @ c[:2] + c[2]
+        if np.all(np.abs(sv) <= tol):
+            piece = g if b_ < a_ else None
+        elif np.all(sv >= -tol):
+            piece = g
+        elif np.all(sv <= tol):
+            piece = None
+        else:
+            cc = _clip_halfplane(coords, c)
+            piece = shapely.Polygon(cc) if cc is not None else None
+        if piece is not None and not piece.is_empty:
+            occ.setdefault(int(a_), []).append(piece)
+    return occ
+
+
+def exact_against_reference(tg, pose, plume, rep: int) -> dict:
+    """The exact mode now (separating-axis pre-filter, one intersection per pair, vectorised depth test)
+    against :func:`reference_occluder_pieces`, in this process: times, ratio, largest force difference."""
+    from ionshepherd.beam.force.surface import exact as ex_mod
+
+    run = lambda: beam_force(tg, pose, plume, method="surface", shadowing="exact")  # noqa: E731
+    t_new, new = best_time(run, rep)
+    saved = ex_mod.occluder_pieces
+    ex_mod.occluder_pieces = reference_occluder_pieces
+    try:
+        t_old, old = best_time(run, rep)
+    finally:
+        ex_mod.occluder_pieces = saved
+    diff = float(np.max(np.abs(new.force_N - old.force_N)) / np.linalg.norm(old.force_N))
+    return {"surface_exact_ms": t_new * 1e3, "surface_exact_reference_ms": t_old * 1e3,
+            "surface_exact_speedup": t_old / t_new, "surface_exact_vs_reference_rel": diff,
+            "separated_pairs": new.diagnostics.get("separated_pairs"), "candidate_pairs": new.diagnostics.get("candidate_pairs")}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--quick", action="store_true")
@@ -63,6 +127,10 @@ def main(argv=None) -> int:
     t_ex, ex = best_time(lambda: beam_force(tg, pose, plume, method="surface", shadowing="exact"), 1)
     print(f"reference (exact clipping): F = {ex.force_N.tolist()} N, {t_ex * 1e3:.0f} ms, "
           f"{ex.diagnostics['occluded_facets']} of {len(tg.faces)} facets occluded")
+    cmp = exact_against_reference(tg, pose, plume, max(1, rep // 2))
+    print(f"exact clipping now {cmp['surface_exact_ms']:.0f} ms against the previous algorithm "
+          f"{cmp['surface_exact_reference_ms']:.0f} ms in this process: {cmp['surface_exact_speedup']:.2f}x, "
+          f"largest force difference {cmp['surface_exact_vs_reference_rel']:.1e} (relative)")
     print("\nconical plume, sampled shadowing: tolerance, max level, time per evaluation, actual rel. error, estimate")
     for tol in (1e-2, 1e-3, 1e-4, 3e-5, 1e-5):
         t, r = best_time(lambda: beam_force(tg, pose, plume, method="surface", shadowing="sampled", tolerance=tol), rep)
@@ -93,6 +161,7 @@ def run(quick: bool) -> dict:
     res: dict = {"facets": len(tg.faces)}
     t_ex, ex = best_time(lambda: beam_force(tg, pose, plume, method="surface", shadowing="exact"), 1)
     res["surface_exact_clipping_ms"] = t_ex * 1e3
+    res.update(exact_against_reference(tg, pose, plume, 1 if quick else 3))
     for tol in (1e-3, 5e-4, 1e-4):
         t, r = best_time(lambda: beam_force(tg, pose, plume, method="surface", shadowing="sampled", tolerance=tol), rep)
         err = np.linalg.norm(r.force_N - ex.force_N) / np.linalg.norm(ex.force_N)

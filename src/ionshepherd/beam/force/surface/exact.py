@@ -27,6 +27,124 @@ def _clip_halfplane(coords: np.ndarray, c: np.ndarray) -> np.ndarray | None:
     return np.array(out) if len(out) >= 3 else None
 
 
+def _separated(xy: np.ndarray, ii: np.ndarray, jj: np.ndarray) -> np.ndarray:
+    """Boolean (M,): triangles ``xy[ii]`` and ``xy[jj]`` (M pairs of (3, 2)) have no interior in common.
+
+    The separating-axis theorem for convex polygons: two triangles are disjoint or only touch when the
+    projections of their vertices on one of the six edge normals do not overlap (``max <= min``: a
+    shared edge or vertex counts as separated; shared vertices project to the same numbers, so the
+    test is exact for them).  Vectorised over the pairs.
+    """
+    A = [(xy[ii, v, 0], xy[ii, v, 1]) for v in range(3)]  # vertices of the first triangles, (M,) each
+    B = [(xy[jj, v, 0], xy[jj, v, 1]) for v in range(3)]
+    apart = np.zeros(len(ii), dtype=bool)
+    for T in (A, B):
+        for k in range(3):  # the normal of edge k -> k+1 of T: (-dy, dx)
+            nx = T[k][1] - T[(k + 1) % 3][1]
+            ny = T[(k + 1) % 3][0] - T[k][0]
+            pa = [nx * x + ny * y for x, y in A]
+            pb = [nx * x + ny * y for x, y in B]
+            amin, amax = np.minimum(np.minimum(pa[0], pa[1]), pa[2]), np.maximum(np.maximum(pa[0], pa[1]), pa[2])
+            bmin, bmax = np.minimum(np.minimum(pb[0], pb[1]), pb[2]), np.maximum(np.maximum(pb[0], pb[1]), pb[2])
+            apart |= (amax <= bmin) | (bmax <= amin)
+    return apart
+
+
+def occluder_pieces(polys, xy, q, s2, scale, diag) -> dict[int, list]:
+    """Facet index -> the pieces of its image covered by facets in front of it (see :func:`_occluders`).
+
+    Candidate pairs are those whose bounding boxes overlap (an STR tree); the pairs that only touch
+    or are apart are dropped by the separating-axis test (:func:`_separated`) before any GEOS call.
+    """
+    tree = shapely.STRtree(polys)
+    ii, jj = tree.query(polys)  # pairs whose bounding boxes overlap; the separating axes decide the rest
+    m = ii != jj
+    ii, jj = ii[m], jj[m]
+    diag["candidate_pairs"] = int(len(ii))
+    if not len(ii):
+        return {}
+    # neighbouring facets that only touch (most candidates: they share an edge or a vertex) are
+    # separated by one of their six edge normals: drop them before GEOS intersects anything
+    apart = _separated(xy, ii, jj)
+    diag["separated_pairs"] = int(apart.sum())
+    return _occluders(polys, q, s2, scale, ii[~apart], jj[~apart], diag)
+
+
+def _occluders(polys, q, s2, scale, ii, jj, diag) -> dict[int, list]:
+    """For each facet, the parts of its image that facets in front of it cover (one intersection per pair).
+
+    Each unordered pair is intersected once (GEOS); the depth test -- which facet is in front over
+    the overlap, ``(q_b - q_a).(x, y, 1) > 0`` where b is in front of a (1/z is linear on each facet's
+    plane) -- is vectorised over the overlaps' vertices, and a pair whose facets cut through each
+    other is clipped half-plane by half-plane for both.  The pieces of each facet are listed in the
+    order of the tree's ordered pairs, as before (the union of a facet's occluders does not depend on
+    it, only its rounding does).
+    """
+    lo, hi = np.minimum(ii, jj), np.maximum(ii, jj)
+    pairs = np.unique(np.stack([lo, hi], axis=1), axis=0)
+    a, b = pairs[:, 0], pairs[:, 1]
+    inter = shapely.intersection(polys[a], polys[b])
+    area = shapely.area(inter)
+    # the old per-ordering threshold: the overlap must exceed a tiny share of the occluded facet's image
+    big_a = area > 1e-13 * np.abs(s2[a]) + 1e-28 * scale * scale
+    big_b = area > 1e-13 * np.abs(s2[b]) + 1e-28 * scale * scale
+    diag["overlapping_pairs"] = int(big_a.sum() + big_b.sum())
+    use = np.flatnonzero(big_a | big_b)
+    qmag = np.abs(q).max(axis=1)
+    # exterior ring coordinates of every overlap (the polygonal part of a degenerate collection)
+    coords_of = {}
+    for k in use:
+        g = inter[k]
+        if isinstance(g, shapely.Polygon):
+            coords_of[k] = np.asarray(shapely.get_exterior_ring(g).coords)[:-1]
+        else:
+            parts = [p for p in shapely.get_parts(g) if isinstance(p, shapely.Polygon)]
+            if parts:
+                coords_of[k] = np.asarray(max(parts, key=lambda p: p.area).exterior.coords)[:-1]
+    ks = np.array([k for k in use if k in coords_of], dtype=np.int64)
+    piece_a: dict[int, object] = {}  # what b covers of a's image
+    piece_b: dict[int, object] = {}  # what a covers of b's image
+    if len(ks):
+        lens = np.array([len(coords_of[k]) for k in ks])
+        allc = np.concatenate([coords_of[k] for k in ks])
+        owner = np.repeat(np.arange(len(ks)), lens)
+        c = q[b[ks]] - q[a[ks]]  # b in front of a where c.(x, y, 1) > 0
+        sv = allc[:, 0] * c[owner, 0] + allc[:, 1] * c[owner, 1] + c[owner, 2]
+        starts = np.concatenate([[0], np.cumsum(lens)[:-1]])
+        smin, smax = np.minimum.reduceat(sv, starts), np.maximum.reduceat(sv, starts)
+        amax = np.maximum.reduceat(np.abs(sv), starts)
+        tol = 1e-12 * np.maximum(qmag[a[ks]], qmag[b[ks]])
+        for n, k in enumerate(ks):
+            g = inter[k]
+            if amax[n] <= tol[n]:  # coplanar overlap: the lower index is taken as in front
+                pa, pb = None, g
+            elif smin[n] >= -tol[n]:  # b in front everywhere
+                pa, pb = g, None
+            elif smax[n] <= tol[n]:  # a in front everywhere
+                pa, pb = None, g
+            else:  # they cut through each other: each gets the half-plane where the other is in front
+                ca = _clip_halfplane(coords_of[k], c[n])
+                cb = _clip_halfplane(coords_of[k], -c[n])
+                pa = shapely.Polygon(ca) if ca is not None else None
+                pb = shapely.Polygon(cb) if cb is not None else None
+            if pa is not None and big_a[k] and not pa.is_empty:
+                piece_a[int(k)] = pa
+            if pb is not None and big_b[k] and not pb.is_empty:
+                piece_b[int(k)] = pb
+    # the pieces of each facet, in the order of the ordered pairs (facet, occluder)
+    index = {(int(x), int(y)): k for k, (x, y) in enumerate(pairs)}
+    occ: dict[int, list] = {}
+    for x, y in zip(ii, jj):
+        x, y = int(x), int(y)
+        if x < y:
+            piece = piece_a.get(index[(x, y)])
+        else:
+            piece = piece_b.get(index[(y, x)])
+        if piece is not None:
+            occ.setdefault(x, []).append(piece)
+    return occ
+
+
 def _exact_shadowing(P, target, cand, integrand, f, facet_F, facet_T, facet_N, lit_frac, diag):
     t0 = time.perf_counter()
     idx = np.flatnonzero(cand)
@@ -43,41 +161,7 @@ def _exact_shadowing(P, target, cand, integrand, f, facet_F, facet_T, facet_N, l
     nrm = integrand.normals[idx]
     d = np.einsum("ij,ij->i", nrm, tri[:, 0])
     q = np.stack([nrm[:, 0] / (f * d), nrm[:, 1] / (f * d), nrm[:, 2] / d], axis=1)
-    tree = shapely.STRtree(polys)
-    ii, jj = tree.query(polys, predicate="intersects")
-    m = ii != jj
-    ii, jj = ii[m], jj[m]
-    diag["candidate_pairs"] = int(len(ii))
-    occ: dict[int, list] = {}
-    if len(ii):
-        inter = shapely.intersection(polys[ii], polys[jj])
-        area = shapely.area(inter)
-        big = area > 1e-13 * np.abs(s2[ii]) + 1e-28 * scale * scale
-        ii, jj, inter = ii[big], jj[big], inter[big]
-        diag["overlapping_pairs"] = int(len(ii))
-        qmag = np.abs(q).max(axis=1)
-        for a_, b_, g in zip(ii, jj, inter):
-            # b occludes a where 1/z_b > 1/z_a, i.e. (q_b - q_a).(x, y, 1) > 0
-            c = q[b_] - q[a_]
-            coords = np.asarray(shapely.get_exterior_ring(g).coords)[:-1] if isinstance(g, shapely.Polygon) else None
-            if coords is None:  # a degenerate intersection (collection): use its polygonal part
-                parts = [p for p in shapely.get_parts(g) if isinstance(p, shapely.Polygon)]
-                if not parts:
-                    continue
-                coords = np.asarray(max(parts, key=lambda p: p.area).exterior.coords)[:-1]
-            tol = 1e-12 * max(qmag[a_], qmag[b_])
-            s = coords @ c[:2] + c[2]
-            if np.all(np.abs(s) <= tol):  # coplanar overlap: the lower index is taken as in front
-                piece = g if b_ < a_ else None
-            elif np.all(s >= -tol):
-                piece = g
-            elif np.all(s <= tol):
-                piece = None
-            else:
-                cc = _clip_halfplane(coords, c)
-                piece = shapely.Polygon(cc) if cc is not None else None
-            if piece is not None and not piece.is_empty:
-                occ.setdefault(int(a_), []).append(piece)
+    occ = occluder_pieces(polys, xy, q, s2, scale, diag)
     diag["occluded_facets"] = len(occ)
     free = np.ones(n_c, dtype=bool)
     free[list(occ)] = False
