@@ -97,12 +97,19 @@ def test_air_velocity_agrees_with_inertial_computation_on_an_eccentric_orbit():
     np.testing.assert_array_equal(np.array(k), got_d)  # the same arithmetic: bit for bit
 
 
-def test_drag_opposes_air_velocity():
+def test_drag_opposes_air_velocity_and_scales_as_rho_v2_area_over_mass():
+    # the drag law's structure, not its formula: antiparallel to V, linear in rho and in C_D S / m,
+    # quadratic in |V| (Vallado, 4th ed., eq. 8-28; the magnitude itself is checked against Orekit's
+    # IsotropicDrag in tests/orbit/test_orekit.py::test_drag_in_the_rotating_atmosphere)
     body = BallisticBody(500.0, 5.0, 2.3)
     V = np.array([0.0, 7700.0, 490.0])
     a = drag_acceleration_m_s2(1e-11, body, V)
-    assert np.dot(a, V) < 0
-    assert np.linalg.norm(a) == pytest.approx(0.5 * 1e-11 * 2.3 * 5 / 500 * np.dot(V, V), rel=1e-14)
+    cos = np.dot(a, V) / (np.linalg.norm(a) * np.linalg.norm(V))
+    assert cos == pytest.approx(-1.0, abs=1e-15)
+    n = np.linalg.norm(a)
+    assert np.linalg.norm(drag_acceleration_m_s2(3e-11, body, V)) == pytest.approx(3 * n, rel=1e-14)
+    assert np.linalg.norm(drag_acceleration_m_s2(1e-11, body, 2 * V)) == pytest.approx(4 * n, rel=1e-14)
+    assert np.linalg.norm(drag_acceleration_m_s2(1e-11, BallisticBody(1000.0, 10.0, 2.3), V)) == pytest.approx(n, rel=1e-14)
 
 
 def test_differential_drag_vanishes_for_equal_ballistic_coefficients_at_the_shepherd():
