@@ -15,6 +15,7 @@ import time
 
 import numpy as np
 
+from ionshepherd.orbit import compiled as _compiled
 from ionshepherd.orbit.atmosphere import ExponentialAtmosphere
 from ionshepherd.orbit.control import BinomialOutOfPlane
 from ionshepherd.orbit.kepler import ReferenceOrbit
@@ -39,9 +40,11 @@ def run(quick: bool = False) -> dict:
     orbits = 10 if quick else 50
     z0 = 2 * 0.0472
 
-    def go(rtol, atol):
+    def go(rtol, atol, compiled=None):
         return simulate(model, ctl, SimulationSettings(duration_s=orbits * P, initial_offset_m=(0, 0, z0),
-                                                       rtol=rtol, atol=atol))
+                                                       rtol=rtol, atol=atol), compiled=compiled)
+
+    out_compiled = compiled_against_python(go, orbits)
 
     ref = go(1e-12, 1e-14)
     rows = []
@@ -63,10 +66,33 @@ def run(quick: bool = False) -> dict:
               f"({r['nfev_per_orbit']:.0f} evaluations/orbit), I_P error {r['impulse_per_orbit_error']:.1e}")
     print(f"  at z error <= {Z_ACCURACY_M:g} m: rtol {chosen['rtol']:.0e}, {chosen['orbits_per_s']:.0f} orbits/s "
           f"(target >= {TARGET_ORBITS_PER_S:g})")
-    return {"orbits": orbits, "tolerances": rows, "chosen_rtol": chosen["rtol"],
+    return {"orbits": orbits, "tolerances": rows, "chosen_rtol": chosen["rtol"], **out_compiled,
             "orbits_per_s_at_1um": chosen["orbits_per_s"], "z_error_m": chosen["z_error_m"],
             "target_orbits_per_s": TARGET_ORBITS_PER_S, "meets_target": chosen["orbits_per_s"] >= TARGET_ORBITS_PER_S
             and chosen["z_error_m"] <= Z_ACCURACY_M}
+
+
+def compiled_against_python(go, orbits: int) -> dict:
+    """The default tolerance (rtol 1e-9), solve_ivp on the Python right-hand side against the compiled
+    path (numba: the same kernels, SciPy's DOP853), in this process: times, ratio, steps, agreement."""
+    if not _compiled.HAVE_NUMBA:
+        print("  compiled path: numba is not installed")
+        return {"compiled": None}
+    go(1e-9, 1e-10, True)  # compile, or load the cache
+    best = {}
+    for name, flag in (("python", False), ("compiled", True)):
+        t = math.inf
+        for _ in range(3):
+            t0 = time.perf_counter()
+            res = go(1e-9, 1e-10, flag)
+            t = min(t, time.perf_counter() - t0)
+        best[name] = (t, res)
+    (tp, rp), (tc, rc) = best["python"], best["compiled"]
+    diff = float(np.max(np.abs(rc.states[:, :3] - rp.states[:, :3])))
+    print(f"  rtol 1e-9, {orbits} orbits: solve_ivp + Python {tp * 1e3:.0f} ms, compiled {tc * 1e3:.1f} ms "
+          f"({tp / tc:.0f}x), evaluations {rp.nfev} / {rc.nfev}, largest position difference {diff:.1e} m")
+    return {"python_ms": tp * 1e3, "compiled_ms": tc * 1e3, "compiled_speedup": tp / tc, "nfev_python": rp.nfev,
+            "nfev_compiled": rc.nfev, "compiled_position_difference_m": diff}
 
 
 if __name__ == "__main__":  # pragma: no cover

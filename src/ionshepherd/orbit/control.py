@@ -47,13 +47,17 @@ __all__ = [
     "BinomialInPlane",
     "LqrInPlane",
     "binomial_acceleration_z",
+    "binomial_acceleration_xy",
+    "lqr_acceleration_xy",
     "Omega0Choice",
     "choose_omega0",
     "forced_amplitude_m",
     "forced_phase_rad",
     "impulse_per_orbit_Ns",
     "compensation_force_N",
+    "compensation_force",
     "UsageCoefficients",
+    "usage_rule",
     "usage_coefficients",
     "plate_angle_rad",
 ]
@@ -127,10 +131,19 @@ class BinomialInPlane:
 
     def acceleration_xy(self, x, y, vx, vy, dx, dy, omega, omega_dot, k):
         """(u_x, u_y), m/s^2: (x, y) position (m), (vx, vy) rate (m/s), (dx, dy) offset from nominal."""
-        W = self.omega0_rad_s
-        ux = -(2.0 * omega * vy + omega_dot * y + (omega * omega + 2.0 * k) * x) - W * W * dx - 2.0 * W * vx
-        uy = -(-2.0 * omega * vx - omega_dot * x + (omega * omega - k) * y) - W * W * dy - 2.0 * W * vy
-        return ux, uy
+        return binomial_acceleration_xy(x, y, vx, vy, dx, dy, omega, omega_dot, k, self.omega0_rad_s)
+
+
+def binomial_acceleration_xy(x, y, vx, vy, dx, dy, omega, omega_dot, k, omega0_rad_s):
+    """The in-plane binomial law (:class:`BinomialInPlane`) as a kernel: (u_x, u_y), m/s^2 (floats or arrays).
+
+    Cancels the linearised gravity and Coriolis terms of seed 000's eqs. (1)-(2) (with -2kx) and adds a
+    critically damped PD on the offset (dx, dy) from the nominal position.
+    """
+    W = omega0_rad_s
+    ux = -(2.0 * omega * vy + omega_dot * y + (omega * omega + 2.0 * k) * x) - W * W * dx - 2.0 * W * vx
+    uy = -(-2.0 * omega * vx - omega_dot * x + (omega * omega - k) * y) - W * W * dy - 2.0 * W * vy
+    return ux, uy
 
 
 @dataclass(frozen=True)
@@ -176,10 +189,15 @@ class LqrInPlane:
 
     def acceleration_xy(self, x, y, vx, vy, dx, dy, omega, omega_dot, k):
         """(u_x, u_y), m/s^2 = -K [dx, dy, vx, vy] (the orbit rates are not used: K is fixed)."""
-        K = self.gain
-        ux = -(K[0, 0] * dx + K[0, 1] * dy + K[0, 2] * vx + K[0, 3] * vy)
-        uy = -(K[1, 0] * dx + K[1, 1] * dy + K[1, 2] * vx + K[1, 3] * vy)
-        return ux, uy
+        return lqr_acceleration_xy(dx, dy, vx, vy, self.gain)
+
+
+def lqr_acceleration_xy(dx, dy, vx, vy, gain):
+    """The LQR in-plane law (:class:`LqrInPlane`) as a kernel: (u_x, u_y) = -K [dx, dy, x', y'], m/s^2."""
+    K = gain
+    ux = -(K[0, 0] * dx + K[0, 1] * dy + K[0, 2] * vx + K[0, 3] * vy)
+    uy = -(K[1, 0] * dx + K[1, 1] * dy + K[1, 2] * vx + K[1, 3] * vy)
+    return ux, uy
 
 
 def forced_amplitude_m(phi_m_s2, omega0_rad_s, omega_rad_s):
@@ -300,7 +318,13 @@ def compensation_force_N(main_thrust_N, shepherd_mass_kg, debris_mass_kg, shephe
     T (1 + eta m_s/m_d) (100 mN, eta 0.7, m_s/m_d = 300/5000: 104.2 mN).
     """
     fb = main_thrust_N if beam_force_N is None else beam_force_N
-    return main_thrust_N + (shepherd_mass_kg / debris_mass_kg) * (fb + debris_drag_N) - shepherd_drag_N
+    return compensation_force(main_thrust_N, fb, shepherd_mass_kg, debris_mass_kg, shepherd_drag_N, debris_drag_N)
+
+
+def compensation_force(main_thrust_N, beam_force_N, shepherd_mass_kg, debris_mass_kg, shepherd_drag_N, debris_drag_N):
+    """The kernel of :func:`compensation_force_N`, all arguments positional (floats or arrays; compiled as is):
+    F_c = T + (m_s/m_d)(F_b + D_d) - D_s."""
+    return main_thrust_N + (shepherd_mass_kg / debris_mass_kg) * (beam_force_N + debris_drag_N) - shepherd_drag_N
 
 
 class UsageCoefficients(NamedTuple):
@@ -334,13 +358,7 @@ def usage_coefficients(compensation_force_N_, compensator_force_N, max_thrust_N:
     """
     fc, fac = compensation_force_N_, compensator_force_N
     if isinstance(fc, float) and isinstance(fac, float):
-        thrust = fc - fac if fc > fac else 0.0
-        if thrust > 0:
-            k_ac = 1.0
-        elif fac > 0:
-            k_ac = min(1.0, max(0.0, fc / fac))
-        else:
-            k_ac = 0.0
+        thrust, k_ac = usage_rule(fc, fac)
         return UsageCoefficients(thrust, thrust / max_thrust_N, k_ac)
     fc = np.asarray(fc, dtype=float)
     fac = np.broadcast_to(np.asarray(fac, dtype=float), fc.shape)
@@ -350,6 +368,23 @@ def usage_coefficients(compensation_force_N_, compensator_force_N, max_thrust_N:
         ratio = np.where(fac > 0, fc / np.where(fac > 0, fac, 1.0), 0.0)
     k_ac = np.where(k_ec > 0, 1.0, np.clip(ratio, 0.0, 1.0))
     return UsageCoefficients(thrust, k_ec, k_ac)
+
+
+def usage_rule(compensation_force_N_: float, compensator_force_N: float) -> tuple[float, float]:
+    """The k_ac rule on floats (the kernel of :func:`usage_coefficients`): (thrust T, k_ac).
+
+    T = F_c - F_y^ac where positive (k_ac = 1), else 0 and k_ac = F_c / F_y^ac clipped to [0, 1]
+    (0 without plates).  Plain arithmetic, compiled as is by the optional numba path.
+    """
+    fc, fac = compensation_force_N_, compensator_force_N
+    thrust = fc - fac if fc > fac else 0.0
+    if thrust > 0:
+        k_ac = 1.0
+    elif fac > 0:
+        k_ac = min(1.0, max(0.0, fc / fac))
+    else:
+        k_ac = 0.0
+    return thrust, k_ac
 
 
 def plate_angle_rad(k_ac) -> np.ndarray:

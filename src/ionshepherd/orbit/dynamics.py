@@ -18,12 +18,12 @@ from typing import Callable
 import numpy as np
 
 from .atmosphere import density_function
-from .control import compensation_force_N, usage_coefficients
+from .control import compensation_force, usage_coefficients, usage_rule
 from .kepler import reference_rates
 from .pair import Controller, PairModel
 from .relative import air_velocity, drag_force, relative_acceleration
 
-__all__ = ["PairDynamics", "compensation_y_N", "saturate"]
+__all__ = ["PairDynamics", "compensation_y_N", "compensation_y", "saturate"]
 
 
 def saturate(v, lim):
@@ -48,15 +48,24 @@ def compensation_y_N(main_thrust_y_N, beam_force_y_N, shepherd_drag_y_N, plates_
     as deployed, give back (1 - k_ac) D_p (:func:`~ionshepherd.orbit.control.usage_coefficients`).
     Floats or arrays.
     """
+    if not (isinstance(shepherd_drag_y_N, np.ndarray) or isinstance(debris_drag_y_N, np.ndarray)):
+        return compensation_y(main_thrust_y_N, beam_force_y_N, shepherd_drag_y_N, plates_drag_y_N, debris_drag_y_N,
+                              shepherd_mass_kg, debris_mass_kg, max_thrust_N)
     plates = -plates_drag_y_N
-    fc = compensation_force_N(main_thrust_y_N, shepherd_mass_kg, debris_mass_kg,
-                              -(shepherd_drag_y_N - plates_drag_y_N), -debris_drag_y_N, beam_force_N=-beam_force_y_N)
+    fc = compensation_force(main_thrust_y_N, -beam_force_y_N, shepherd_mass_kg, debris_mass_kg,
+                            -(shepherd_drag_y_N - plates_drag_y_N), -debris_drag_y_N)
     use = usage_coefficients(fc, plates)
-    if isinstance(use.thrust_N, np.ndarray):
-        delivered = np.minimum(use.thrust_N, max_thrust_N)
-    else:
-        delivered = min(use.thrust_N, max_thrust_N)
-    return -delivered + (1.0 - use.k_ac) * plates
+    return -np.minimum(use.thrust_N, max_thrust_N) + (1.0 - use.k_ac) * plates
+
+
+def compensation_y(main_thrust_y_N, beam_force_y_N, shepherd_drag_y_N, plates_drag_y_N, debris_drag_y_N,
+                   shepherd_mass_kg, debris_mass_kg, max_thrust_N):
+    """:func:`compensation_y_N` on floats (the right-hand sides; compiled as is by :mod:`.compiled`)."""
+    plates = -plates_drag_y_N
+    fc = compensation_force(main_thrust_y_N, -beam_force_y_N, shepherd_mass_kg, debris_mass_kg,
+                            -(shepherd_drag_y_N - plates_drag_y_N), -debris_drag_y_N)
+    thrust, k_ac = usage_rule(fc, plates)
+    return -min(thrust, max_thrust_N) + (1.0 - k_ac) * plates
 
 
 class PairDynamics:

@@ -26,6 +26,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ..errors import InputError
+from . import compiled as _compiled
 from .dynamics import PairDynamics
 from .pair import Controller, PairModel, _vec3
 
@@ -357,7 +358,7 @@ def _peak_half_range(t: np.ndarray, v: np.ndarray) -> float:
 
 
 def simulate(model: PairModel, controller: Controller, settings: SimulationSettings,
-             progress: Callable[[float], None] | None = None) -> SimulationResult:
+             progress: Callable[[float], None] | None = None, *, compiled: bool | None = None) -> SimulationResult:
     """Integrate the linearised relative motion (seed 000, eqs. (1)-(4) with control (7)).
 
     Parameters
@@ -367,12 +368,22 @@ def simulate(model: PairModel, controller: Controller, settings: SimulationSetti
     settings : SimulationSettings
     progress : callable, optional
         Called with the fraction done (0-1) after each orbit (or each control update).
+    compiled : bool, optional
+        None (default): the compiled path (:mod:`ionshepherd.orbit.compiled`: numba, the same kernels
+        and SciPy's DOP853 steps) when numba is installed, ``IONSHEPHERD_COMPILED`` is not ``0`` and
+        the case is one it covers; False: SciPy's ``solve_ivp`` on the Python right-hand side; True:
+        the compiled path where it covers the case, and an error without numba.
 
     Returns
     -------
     SimulationResult
     """
     core = PairDynamics(model, controller)
+    use_compiled = _compiled.enabled() if compiled is None else bool(compiled)
+    if use_compiled and not _compiled.HAVE_NUMBA:
+        raise InputError("compiled", "is True but numba is not installed", "pip install 'ionshepherd[fast]', or compiled=None")
+    compiled = (_compiled.CompiledPair(core) if use_compiled and _compiled.eligible(model, controller, settings)
+                else None)
     P = model.orbit.period_s
     T = settings.duration_s
     spp = settings.samples_per_period
@@ -411,8 +422,14 @@ def simulate(model: PairModel, controller: Controller, settings: SimulationSetti
         tol = 1e-12 * P
         t_eval = np.append(grid[(grid > a + tol) & (grid < b - tol)], b)
         used = events
-        sol = solve_ivp(core.rhs(held), (a, b), state, method=settings.method, rtol=settings.rtol,
-                        atol=settings.atol, t_eval=t_eval, events=events or None)
+        if compiled is not None and not events:
+            sol = _compiled.integrate_segment(compiled, held, a, b, state, t_eval, settings.rtol, settings.atol)
+            if sol.status < 0:  # let SciPy say what went wrong, on the Python right-hand side
+                sol = solve_ivp(core.rhs(held), (a, b), state, method=settings.method, rtol=settings.rtol,
+                                atol=settings.atol, t_eval=t_eval)
+        else:
+            sol = solve_ivp(core.rhs(held), (a, b), state, method=settings.method, rtol=settings.rtol,
+                            atol=settings.atol, t_eval=t_eval, events=events or None)
         if sol.status == 0 and len(sol.t) and float(np.max(np.sum(sol.y[:3] ** 2, axis=0))) > lmax2:
             nfev += sol.nfev
             used = events_lin

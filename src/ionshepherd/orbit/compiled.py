@@ -1,0 +1,338 @@
+"""The relative-motion simulation in compiled code: the same kernels and SciPy's DOP853, through numba.
+
+numba is optional (the ``fast`` extra).  With it, :func:`ionshepherd.orbit.simulate.simulate`
+integrates each segment here: the right-hand side is :class:`~ionshepherd.orbit.dynamics.PairDynamics`'s,
+built from the *same* kernel functions of :mod:`ionshepherd.orbit.relative`, :mod:`ionshepherd.orbit.control`
+and :mod:`ionshepherd.orbit.kepler` (compiled as they are: :func:`_jit` re-binds their globals to the
+compiled versions, nothing is rewritten), and the integrator is SciPy's ``DOP853`` written out once
+more: its tableau (``scipy.integrate._ivp.dop853_coefficients``), its initial step
+(``select_initial_step``), its error norm and step-size control (``RungeKutta._step_impl``), its
+dense output for ``t_eval``.  It therefore makes the same steps as ``solve_ivp`` (the same number of
+evaluations; the states agree to rounding, about 1e-13 relative).  Without numba, or for a case the
+compiled path does not cover (a beam force that follows the position, an atmosphere that is neither
+the exponential table nor constant, events), ``solve_ivp`` runs the Python right-hand side, with the
+same numbers, slower.  ``IONSHEPHERD_COMPILED=0`` in the environment turns the compiled path off.
+
+Compiled functions are cached on disk (``cache=True``): the first run compiles (a few seconds), the
+next ones load.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import types
+
+import numpy as np
+
+try:  # pragma: no cover - depends on the install
+    import numba
+
+    HAVE_NUMBA = True
+except ImportError:  # pragma: no cover - depends on the install
+    numba = None
+    HAVE_NUMBA = False
+
+from . import control, dynamics, kepler, relative
+from .atmosphere import ConstantAtmosphere, ExponentialAtmosphere
+
+__all__ = ["HAVE_NUMBA", "enabled", "eligible", "CompiledPair", "integrate_segment"]
+
+
+def enabled() -> bool:
+    """numba is installed and ``IONSHEPHERD_COMPILED`` is not ``0``."""
+    return HAVE_NUMBA and os.environ.get("IONSHEPHERD_COMPILED", "1") != "0"
+
+
+def _jit(fn, **compiled):
+    """``fn`` compiled by numba, its calls to other kernels re-bound to their compiled versions."""
+    if compiled:
+        g = dict(fn.__globals__)
+        g.update(compiled)
+        fn = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, fn.__closure__)
+    return numba.njit(cache=True)(fn)
+
+
+if HAVE_NUMBA:  # the kernels, compiled as they are
+    _air = _jit(relative.air_velocity)
+    _drag = _jit(relative.drag_force)
+    _relacc = _jit(relative.relative_acceleration)
+    _rates = _jit(kepler.reference_rates)
+    _law7 = _jit(control.binomial_acceleration_z)
+    _binxy = _jit(control.binomial_acceleration_xy)
+    _lqrxy = _jit(control.lqr_acceleration_xy)
+    _comp = _jit(dynamics.compensation_y, compensation_force=_jit(control.compensation_force),
+                 usage_rule=_jit(control.usage_rule))
+
+    from scipy.integrate._ivp import dop853_coefficients as _dop
+
+    _NS = _dop.N_STAGES
+    _A = np.ascontiguousarray(_dop.A[:_NS, :_NS])
+    _B = np.ascontiguousarray(_dop.B)
+    _C = np.ascontiguousarray(_dop.C[:_NS])
+    _E3 = np.ascontiguousarray(_dop.E3)
+    _E5 = np.ascontiguousarray(_dop.E5)
+    _D = np.ascontiguousarray(_dop.D)
+    _AX = np.ascontiguousarray(_dop.A[_NS + 1:])
+    _CX = np.ascontiguousarray(_dop.C[_NS + 1:])
+    _NEXT = _dop.N_STAGES_EXTENDED
+    _POW = _dop.INTERPOLATOR_POWER
+
+# the parameter vector of the compiled right-hand side (indices)
+(_E, _P, _NP, _SQ, _MU, _ARGP, _CI, _SI, _WE, _RE, _MS, _MD, _BS, _BD, _BAC, _FBX, _FBY, _FBZ, _FMX, _FMY,
+ _FMZ, _XN, _YN, _ZN, _COMP, _CMAX, _OOP, _W0, _INPLANE, _WIN, _K00, _K01, _K02, _K03, _K10, _K11, _K12, _K13,
+ _LX, _LY, _LZ, _HELD, _HX, _HY, _HZ, _NPAR) = range(46)
+
+
+def eligible(model, controller, settings) -> bool:
+    """Whether the compiled path covers this case (see the module docstring)."""
+    fld = model.beam_force_field
+    if fld is not None and fld.follows_position:
+        return False
+    if not isinstance(model.atmosphere, (ExponentialAtmosphere, ConstantAtmosphere)):
+        return False
+    if settings.method != "DOP853" or settings.box_half_size_m is not None or settings.beam_half_angle_rad is not None:
+        return False
+    return controller.in_plane is None or isinstance(controller.in_plane, (control.BinomialInPlane, control.LqrInPlane))
+
+
+class CompiledPair:
+    """The compiled right-hand side's parameters for one :class:`~ionshepherd.orbit.dynamics.PairDynamics`."""
+
+    def __init__(self, core: "dynamics.PairDynamics"):
+        m, ctl = core.model, core.controller
+        p = np.zeros(_NPAR)
+        p[_E], p[_P], p[_NP], p[_SQ], p[_MU], p[_ARGP] = core.e, core.p, core.n_p, core.sq, core.mu, core.argp
+        p[_CI], p[_SI], p[_WE], p[_RE] = core.ci, core.si, core.we, core.Re
+        p[_MS], p[_MD], p[_BS], p[_BD], p[_BAC] = core.ms, core.md, core.bs, core.bd, core.bac
+        p[_FBX:_FBZ + 1] = core.Fb
+        p[_FMX:_FMZ + 1] = core.Fm
+        p[_XN:_ZN + 1] = core.Ln
+        p[_COMP] = 1.0 if m.compensation else 0.0
+        p[_CMAX] = m.compensation_max_thrust_N
+        if ctl.out_of_plane is not None:
+            p[_OOP], p[_W0] = 1.0, ctl.out_of_plane.omega0_rad_s
+        if isinstance(ctl.in_plane, control.BinomialInPlane):
+            p[_INPLANE], p[_WIN] = 1.0, ctl.in_plane.omega0_rad_s
+        elif isinstance(ctl.in_plane, control.LqrInPlane):
+            p[_INPLANE] = 2.0
+            p[_K00:_K13 + 1] = np.asarray(ctl.in_plane.gain, dtype=float).ravel()
+        p[_LX:_LZ + 1] = ctl.max_force_N
+        self.params = p
+        atm = m.atmosphere
+        if isinstance(atm, ExponentialAtmosphere):
+            t = np.asarray(atm.table, dtype=float)
+            self.h0, self.rho0, self.H = t[:, 0] * 1e3, t[:, 1].copy(), t[:, 2] * 1e3
+        else:  # constant: one layer of infinite scale height
+            self.h0, self.rho0, self.H = np.zeros(1), np.array([float(atm.density)]), np.array([math.inf])
+
+    def with_held(self, held) -> np.ndarray:
+        p = self.params.copy()
+        if held is not None:
+            p[_HELD] = 1.0
+            p[_HX], p[_HY], p[_HZ] = held
+        return p
+
+
+def _sat(v, lim):
+    return -lim if v < -lim else (lim if v > lim else v)
+
+
+def _density(h, h0, rho0, H):
+    """The exponential table (:func:`ionshepherd.orbit.atmosphere.density_function`'s formula); NaN below 0 m."""
+    if not h >= 0.0:
+        return math.nan
+    i = np.searchsorted(h0, h, side="right") - 1
+    return rho0[i] * math.exp(-(h - h0[i]) / H[i])
+
+
+def _rhs(t, s, p, h0, rho0, H, out):
+    """PairDynamics.evaluate + rhs on floats, from the compiled kernels: writes [v, a, omega] into ``out``."""
+    x, y, z, vx, vy, vz, nu = s[0], s[1], s[2], s[3], s[4], s[5], s[6]
+    r, rd, w, wd, k = _rates(p[_P], p[_E], p[_NP], p[_SQ], p[_MU], math.cos(nu), math.sin(nu))
+    th = p[_ARGP] + nu
+    cth, sth = math.cos(th), math.sin(th)
+    ci, si, we, Re = p[_CI], p[_SI], p[_WE], p[_RE]
+    vsx, vsy, vsz = _air(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, r, rd, w, cth, sth, ci, si, we)
+    rho_s = _density(r - Re, h0, rho0, H)
+    Dsx, Dsy, Dsz = _drag(rho_s, p[_BS], vsx, vsy, vsz)
+    vdx, vdy, vdz = _air(x, y, z, vx, vy, vz, r, rd, w, cth, sth, ci, si, we)
+    rx = r + x
+    Ddx, Ddy, Ddz = _drag(_density((rx * rx + y * y + z * z) ** 0.5 - Re, h0, rho0, H), p[_BD], vdx, vdy, vdz)
+    md, ms = p[_MD], p[_MS]
+    Fcy = 0.0
+    if p[_COMP] > 0:
+        xn, yn, zn = p[_XN], p[_YN], p[_ZN]
+        vnx, vny, vnz = _air(xn, yn, zn, 0.0, 0.0, 0.0, r, rd, w, cth, sth, ci, si, we)
+        rn = r + xn
+        Dnx, Dny, Dnz = _drag(_density((rn * rn + yn * yn + zn * zn) ** 0.5 - Re, h0, rho0, H), p[_BD], vnx, vny, vnz)
+        Dpx, Dpy, Dpz = _drag(rho_s, p[_BAC], vsx, vsy, vsz)
+        Fcy = _comp(p[_FMY], p[_FBY], Dsy, Dpy, Dny, ms, md, p[_CMAX])
+    if p[_HELD] > 0:
+        Fx, Fy, Fz = p[_HX], p[_HY], p[_HZ]
+    else:
+        ux = uy = uz = 0.0
+        dx, dy = x - p[_XN], y - p[_YN]
+        if p[_INPLANE] == 1.0:
+            ux, uy = _binxy(x, y, vx, vy, dx, dy, w, wd, k, p[_WIN])
+        elif p[_INPLANE] == 2.0:
+            K = p[_K00:_K13 + 1].reshape(2, 4)
+            ux, uy = _lqrxy(dx, dy, vx, vy, K)
+        if p[_OOP] > 0:
+            uz = _law7(z - p[_ZN], vz, k, p[_W0])
+        Fx, Fy, Fz = -ms * ux, -ms * uy, -ms * uz
+        if p[_LX] != math.inf:
+            Fx = _sat(Fx, p[_LX])
+        if p[_LY] != math.inf:
+            Fy = _sat(Fy, p[_LY])
+        if p[_LZ] != math.inf:
+            Fz = _sat(Fz, p[_LZ])
+    ax, ay, az = _relacc(x, y, z, vx, vy, vz, w, wd, k,
+                         (p[_FBX] + Ddx) / md - (p[_FMX] + Dsx + Fx) / ms,
+                         (p[_FBY] + Ddy) / md - (p[_FMY] + Dsy + Fcy + Fy) / ms,
+                         (p[_FBZ] + Ddz) / md - (p[_FMZ] + Dsz + Fz) / ms)
+    out[0], out[1], out[2], out[3], out[4], out[5], out[6] = vx, vy, vz, ax, ay, az, w
+
+
+def _rms(x):
+    return math.sqrt(np.sum(x * x)) / math.sqrt(x.size)
+
+
+def _dop853(p, h0, rho0, H, t0, y0, t1, rtol, atol, t_eval):
+    """SciPy's DOP853 (``solve_ivp(method="DOP853", t_eval=...)``) on :func:`_rhs`, from t0 to t1.
+
+    Returns (states at t_eval (len(t_eval), n), nfev, status): status 0 finished, -1 the step became
+    too small, -2 a non-finite state.
+    """
+    n = y0.size
+    K = np.empty((_NEXT, n))
+    f = np.empty(n)
+    fy = np.empty(n)
+    ys = np.empty((t_eval.size, n))
+    y = y0.copy()
+    t = t0
+    _rhs(t, y, p, h0, rho0, H, f)
+    nfev = 1
+    # select_initial_step (scipy.integrate._ivp.common)
+    interval = abs(t1 - t0)
+    scale = atol + np.abs(y) * rtol
+    d0 = _rms(y / scale)
+    d1 = _rms(f / scale)
+    hh = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+    hh = min(hh, interval)
+    y1 = y + hh * f
+    _rhs(t + hh, y1, p, h0, rho0, H, fy)
+    nfev += 1
+    d2 = _rms((fy - f) / scale) / hh
+    if d1 <= 1e-15 and d2 <= 1e-15:
+        h1 = max(1e-6, hh * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
+    h_abs = min(100 * hh, h1, interval)
+    i_eval = 0
+    exponent = -1.0 / 8.0
+    while True:
+        min_step = 10 * abs(np.nextafter(t, math.inf) - t)
+        if h_abs < min_step:
+            h_abs = min_step
+        accepted = False
+        rejected = False
+        while not accepted:
+            if h_abs < min_step:
+                return ys, nfev, -1
+            h = h_abs
+            t_new = t + h
+            if t_new - t1 > 0:
+                t_new = t1
+            h = t_new - t
+            h_abs = abs(h)
+            # rk_step
+            K[0] = f
+            for s in range(1, _NS):
+                dy = np.dot(K[:s].T, _A[s, :s]) * h
+                _rhs(t + _C[s] * h, y + dy, p, h0, rho0, H, K[s])
+            y_new = y + h * np.dot(K[:_NS].T, _B)
+            _rhs(t + h, y_new, p, h0, rho0, H, K[_NS])
+            nfev += _NS
+            scale = atol + np.maximum(np.abs(y), np.abs(y_new)) * rtol
+            err5 = np.dot(K[:_NS + 1].T, _E5) / scale
+            err3 = np.dot(K[:_NS + 1].T, _E3) / scale
+            e5 = math.sqrt(np.sum(err5 * err5)) ** 2  # np.linalg.norm(err5)**2, as SciPy writes it
+            e3 = math.sqrt(np.sum(err3 * err3)) ** 2
+            if e5 == 0 and e3 == 0:
+                err = 0.0
+            else:
+                err = abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * n)
+            if err < 1:
+                factor = 10.0 if err == 0 else min(10.0, 0.9 * err ** exponent)
+                if rejected:
+                    factor = min(1.0, factor)
+                h_abs *= factor
+                accepted = True
+            else:
+                h_abs *= max(0.2, 0.9 * err ** exponent)
+                rejected = True
+        if not np.all(np.isfinite(y_new)):
+            return ys, nfev, -2
+        t_old, y_old = t, y
+        t, y = t_new, y_new
+        f = K[_NS].copy()
+        # t_eval points in (t_old, t]: the dense output (three more stages)
+        j = i_eval
+        while j < t_eval.size and t_eval[j] <= t:
+            j += 1
+        if j > i_eval:
+            for s in range(_NS + 1, _NEXT):
+                a = _AX[s - _NS - 1]
+                dy = np.dot(K[:s].T, a[:s]) * h
+                _rhs(t_old + _CX[s - _NS - 1] * h, y_old + dy, p, h0, rho0, H, K[s])
+            nfev += _NEXT - _NS - 1
+            F = np.empty((_POW, n))
+            delta = y - y_old
+            F[0] = delta
+            F[1] = h * K[0] - delta
+            F[2] = 2 * delta - h * (f + K[0])
+            F[3:] = h * np.dot(_D, K)
+            for m in range(i_eval, j):
+                x = (t_eval[m] - t_old) / h
+                yy = np.zeros(n)
+                for q in range(_POW):
+                    yy += F[_POW - 1 - q]
+                    if q % 2 == 0:
+                        yy *= x
+                    else:
+                        yy *= 1 - x
+                ys[m] = yy + y_old
+            i_eval = j
+        if t - t1 >= 0:
+            return ys, nfev, 0
+
+
+if HAVE_NUMBA:
+    _sat = numba.njit(cache=True)(_sat)
+    _density = numba.njit(cache=True)(_density)
+    _rms = numba.njit(cache=True)(_rms)
+    _rhs = _jit(_rhs, _rates=_rates, _air=_air, _drag=_drag, _relacc=_relacc, _law7=_law7, _binxy=_binxy,
+                _lqrxy=_lqrxy, _comp=_comp, _density=_density, _sat=_sat)
+    _dop853 = _jit(_dop853, _rhs=_rhs, _rms=_rms)
+
+
+class _Solution:
+    """The part of ``solve_ivp``'s result the simulator reads."""
+
+    def __init__(self, t, y, nfev, status):
+        self.t, self.y, self.nfev, self.status = t, y, nfev, status
+        self.message = {0: "The solver successfully reached the end of the integration interval.",
+                        -1: "Required step size is less than spacing between numbers.",
+                        -2: "The state became non-finite."}[status]
+        self.t_events, self.y_events = [], []
+
+
+def integrate_segment(pair: CompiledPair, held, a: float, b: float, state: np.ndarray, t_eval: np.ndarray,
+                      rtol: float, atol: float) -> _Solution:
+    """One segment from ``a`` to ``b`` (``solve_ivp``'s result, compiled; ``t_eval`` as solve_ivp's)."""
+    t_eval = np.ascontiguousarray(t_eval, dtype=float)
+    ys, nfev, status = _dop853(pair.with_held(held), pair.h0, pair.rho0, pair.H, float(a),
+                               np.ascontiguousarray(state, dtype=float), float(b), float(rtol), float(atol), t_eval)
+    return _Solution(t_eval if status == 0 else t_eval[:0], ys.T if status == 0 else np.empty((len(state), 0)),
+                     int(nfev), int(status))
