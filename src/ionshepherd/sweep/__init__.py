@@ -11,7 +11,9 @@ scenario, the command whose result is wanted (``force``, ``budget``, ``simulate`
 * :mod:`~ionshepherd.sweep.evaluate` -- a batch of cases through :func:`ionshepherd.registry.run_scenario`
   (the pose-only force sweep vectorised through ``beam_force_batch``), one row per case;
 * :mod:`~ionshepherd.sweep.store` -- :class:`SweepStore`, Parquet part files written atomically;
-* :mod:`~ionshepherd.sweep.run` -- :func:`run_sweep`, serially or as Dask tasks, with resume.
+* :mod:`~ionshepherd.sweep.lock` -- :class:`StoreLock`, one run at a time writes a store;
+* :mod:`~ionshepherd.sweep.run` -- :func:`run_sweep`, serially or as Dask tasks, with resume, holding the
+  store's lock.
 
 The sweep sits above :mod:`ionshepherd.registry` and :mod:`ionshepherd.io`, below the commands; it
 never names a command module.  Dask is imported only by :func:`run_sweep_dask`; the rest needs
@@ -35,6 +37,7 @@ from .spec import (
     load_sweep,
     sweep_from_dict,
 )
+from .lock import StoreLock
 from .store import SweepStore, output_kind, read_store
 
 __all__ = [
@@ -42,4 +45,5 @@ __all__ = [
     "case_parameters", "case_scenario", "evaluate_batch", "evaluate_batch_table", "evaluate_scenario", "run_sweep",
     "run_sweep_serial", "run_sweep_dask", "plan_batches", "parse_key", "get_path", "DEFAULT_OUTPUTS", "SWEEP_KEYS",
     "PARAMETER_KEYS", "case_rng", "camera_noise_seed", "rows_to_table", "output_kind", "read_store",
+    "StoreLock",
 ]

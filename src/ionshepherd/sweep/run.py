@@ -3,14 +3,20 @@
 Cases are evaluated in batches (:func:`ionshepherd.sweep.evaluate.evaluate_batch_table`, a pure
 function of the sweep and the case ids, which is what a Dask task runs) and each batch is written
 as one part file of the :class:`~ionshepherd.sweep.store.SweepStore`; ``resume=True`` runs only the
-cases missing from the store.  Dask is imported only by :func:`run_sweep_dask`; tqdm only for the
-progress bar.
+cases missing from the store.  The run holds the store's lock from the first look at it to its last
+part file (:class:`~ionshepherd.sweep.lock.StoreLock`; on the Dask runner the client, which writes the
+parts, holds it) and releases it on every way out: a normal end, an error, Ctrl-C and SIGTERM (turned
+into KeyboardInterrupt while the sweep runs, unless the program has a SIGTERM handler of its own).
+Dask is imported only by :func:`run_sweep_dask`; tqdm only for the progress bar.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
 import sys
+import threading
 import time
 import uuid
 from dataclasses import dataclass
@@ -102,12 +108,39 @@ def run_sweep(sweep: Sweep, store: str | os.PathLike, *, scheduler: str | None =
                           on_batch=on_batch, log=log, client=client, connect_timeout=connect_timeout)
 
 
-def _prepare(sweep: Sweep, store, resume: bool) -> tuple[SweepStore, list[int], int]:
+def _prepare(sweep: Sweep, store, resume: bool, log: Callable[[str], None] | None):
+    """``(store, lock, case ids to run, cases already done)``; the caller releases the lock it gets."""
     st = SweepStore(store)
-    st.open_for(sweep, resume=resume)
-    done = st.done_ids() if resume else set()
+    lock = st.open_for(sweep, resume=resume, log=log)
+    try:
+        ids = st.case_ids() if resume else []
+    except BaseException:
+        lock.release()
+        raise
+    done = set(ids)
+    if len(ids) > len(done) and log is not None:
+        log(f"{st.path}: {len(ids) - len(done)} rows repeat a case already in the store (two runs wrote it at "
+            "once, before stores had a lock); SweepStore.read and sweep-plot keep one row per case")
     todo = [i for i in range(sweep.n_cases) if i not in done]
-    return st, todo, len(done)
+    return st, lock, todo, len(done)
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt():
+    """While the sweep runs, SIGTERM raises KeyboardInterrupt (so that the lock is released and the
+    batches written are kept, as on Ctrl-C), if SIGTERM has its default action and this is the main thread."""
+    if threading.current_thread() is not threading.main_thread() or signal.getsignal(signal.SIGTERM) != signal.SIG_DFL:
+        yield
+        return
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt("SIGTERM")
+
+    signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _bar(total: int, initial: int, progress: bool):
@@ -124,14 +157,21 @@ def run_sweep_serial(sweep: Sweep, store, *, resume: bool = False, progress: boo
                      on_batch: Callable[[int, int], None] | None = None,
                      log: Callable[[str], None] | None = None) -> SweepReport:
     """The same batches and store as :func:`run_sweep_dask`, in this process (no Dask)."""
+    with _sigterm_as_interrupt():
+        return _run_serial(sweep, store, resume=resume, progress=progress, on_batch=on_batch, log=log)
+
+
+def _run_serial(sweep: Sweep, store, *, resume: bool, progress: bool, on_batch, log) -> SweepReport:
     t0 = time.perf_counter()
-    st, todo, skipped = _prepare(sweep, store, resume)
+    st, lock, todo, skipped = _prepare(sweep, store, resume, log)
     batches = plan_batches(todo, sweep.effective_batch_size, 1)
-    bar = _bar(sweep.n_cases, skipped, progress)
+    bar = None
     failed, first_err, written = 0, None, 0
     try:
+        bar = _bar(sweep.n_cases, skipped, progress)
         for k, ids in enumerate(batches):
             table = _timed_batch(sweep, ids)
+            lock.refresh()  # still this run's store (refused if another run took it over)
             st.write_batch(table)
             n, nbad, err = _batch_stats(table)
             written += n
@@ -142,6 +182,7 @@ def run_sweep_serial(sweep: Sweep, store, *, resume: bool = False, progress: boo
             if on_batch is not None:
                 on_batch(k + 1, written)
     finally:
+        lock.release()
         if bar is not None:
             bar.close()
     return SweepReport(sweep.n_cases, skipped, written, failed, len(batches), time.perf_counter() - t0, st.path,
@@ -166,12 +207,20 @@ def run_sweep_dask(sweep: Sweep, store, *, scheduler: str | None = None, workers
     except ImportError:  # pragma: no cover - depends on the install
         raise IonShepherdError("sweep on Dask needs dask and distributed: pip install 'ionshepherd[sweep]', "
                                "or run serially with --workers 0") from None
+
+    with _sigterm_as_interrupt():
+        return _run_dask(distributed, sweep, store, scheduler=scheduler, workers=workers, resume=resume,
+                         progress=progress, on_batch=on_batch, log=log, client=client, connect_timeout=connect_timeout)
+
+
+def _run_dask(distributed, sweep: Sweep, store, *, scheduler, workers, resume, progress, on_batch, log, client,
+              connect_timeout) -> SweepReport:
     import logging
 
     log = log or (lambda s: None)
     t0 = time.perf_counter()
     st = SweepStore(store)
-    st.check_target(resume=resume)  # before a cluster starts: a wrong --out fails at once
+    st.check_target(resume=resume)  # before a cluster starts: a wrong --out, or a store another run holds, fails at once
     own_cluster = None
     own_client = None
     if client is None:
@@ -190,70 +239,81 @@ def run_sweep_dask(sweep: Sweep, store, *, scheduler: str | None = None, workers
                                                    dashboard_address=":0", silence_logs=logging.ERROR)
             own_client = client = distributed.Client(own_cluster)
     try:
-        # the store (and its _sweep.json) is made only once the cluster answers
-        st, todo, skipped = _prepare(sweep, store, resume)
-        n_workers = len(client.scheduler_info().get("workers", {}))
-        import importlib.util
-
-        dashboard = client.dashboard_link if importlib.util.find_spec("bokeh") else None
-        log(f"Dask scheduler {client.scheduler.address}, {n_workers} workers; dashboard "
-            + (dashboard if dashboard else "unavailable (bokeh is not installed: pip install bokeh)"))
-        batches = plan_batches(todo, sweep.effective_batch_size, max(1, n_workers))
-        bar = _bar(sweep.n_cases, skipped, progress)
-        failed, first_err, written, nb = 0, None, 0, 0
-        futures: list = []
-        lost: list[list[int]] = []
-        lost_reason: str | None = None
-
-        def submit(ids: list[int], attempt: int):
-            fut = client.submit(_timed_batch, sweep, ids, key=f"sweep-{sweep.fingerprint()[:12]}-{ids[0]}-"
-                                f"{uuid.uuid4().hex[:6]}", retries=sweep.retries, pure=False)
-            meta[fut.key] = (ids, attempt)
-            futures.append(fut)
-            return fut
-
-        meta: dict[str, tuple[list[int], int]] = {}
-        # the sweep travels with each task (a few kB), so a restarted worker needs nothing scattered
-        ac = distributed.as_completed([submit(ids, 0) for ids in batches])
+        # the store (and its _sweep.json) is made, and its lock taken by this client, only once the cluster answers
+        st, lock, todo, skipped = _prepare(sweep, store, resume, log)
         try:
-            for fut in ac:
-                ids, attempt = meta.pop(fut.key)
-                try:
-                    table = fut.result()
-                except Exception as exc:  # noqa: BLE001 - a batch whose workers kept dying (KilledWorker) or raising
-                    if attempt < sweep.retries:
-                        log(f"batch from case {ids[0]} failed ({error_text(exc)}); resubmitting")
-                        ac.add(submit(ids, attempt + 1))
-                    else:
-                        lost.append(ids)
-                        lost_reason = lost_reason or error_text(exc)
-                    continue
-                st.write_batch(table)
-                fut.release()
-                nb += 1
-                n, nbad, err = _batch_stats(table)
-                written += n
-                failed += nbad
-                first_err = first_err or err
-                if bar is not None:
-                    bar.update(n)
-                if on_batch is not None:
-                    on_batch(nb, written)
+            return _submit_and_write(distributed, client, sweep, st, lock, todo, skipped, t0, progress=progress,
+                                     on_batch=on_batch, log=log)
         finally:
-            if bar is not None:
-                bar.close()
-            for f in futures:
-                if not f.done():
-                    f.cancel()
-        n_lost = sum(len(b) for b in lost)
-        if n_lost:
-            log(f"{n_lost} cases in {len(lost)} batches were not run ({lost_reason}); "
-                "run again with --resume to retry them")
-        return SweepReport(sweep.n_cases, skipped, written, failed, len(batches), time.perf_counter() - t0, st.path,
-                           scheduler=client.scheduler.address, dashboard=dashboard, n_workers=n_workers,
-                           first_error=first_err, n_lost=n_lost)
+            lock.release()
     finally:
         if own_client is not None:
             own_client.close()
         if own_cluster is not None:
             own_cluster.close()
+
+
+def _submit_and_write(distributed, client, sweep: Sweep, st: SweepStore, lock, todo: list[int], skipped: int,
+                      t0: float, *, progress: bool, on_batch, log) -> SweepReport:
+    """Submit the batches of ``todo`` to ``client`` and write each as it completes (the lock held)."""
+    n_workers = len(client.scheduler_info().get("workers", {}))
+    import importlib.util
+
+    dashboard = client.dashboard_link if importlib.util.find_spec("bokeh") else None
+    log(f"Dask scheduler {client.scheduler.address}, {n_workers} workers; dashboard "
+        + (dashboard if dashboard else "unavailable (bokeh is not installed: pip install bokeh)"))
+    batches = plan_batches(todo, sweep.effective_batch_size, max(1, n_workers))
+    bar = _bar(sweep.n_cases, skipped, progress)
+    failed, first_err, written, nb = 0, None, 0, 0
+    futures: list = []
+    lost: list[list[int]] = []
+    lost_reason: str | None = None
+
+    def submit(ids: list[int], attempt: int):
+        fut = client.submit(_timed_batch, sweep, ids, key=f"sweep-{sweep.fingerprint()[:12]}-{ids[0]}-"
+                            f"{uuid.uuid4().hex[:6]}", retries=sweep.retries, pure=False)
+        meta[fut.key] = (ids, attempt)
+        futures.append(fut)
+        return fut
+
+    meta: dict[str, tuple[list[int], int]] = {}
+    try:
+        # the sweep travels with each task (a few kB), so a restarted worker needs nothing scattered
+        ac = distributed.as_completed([submit(ids, 0) for ids in batches])
+        for fut in ac:
+            ids, attempt = meta.pop(fut.key)
+            try:
+                table = fut.result()
+            except Exception as exc:  # noqa: BLE001 - a batch whose workers kept dying (KilledWorker) or raising
+                if attempt < sweep.retries:
+                    log(f"batch from case {ids[0]} failed ({error_text(exc)}); resubmitting")
+                    ac.add(submit(ids, attempt + 1))
+                else:
+                    lost.append(ids)
+                    lost_reason = lost_reason or error_text(exc)
+                continue
+            lock.refresh()  # still this run's store (refused if another run took it over)
+            st.write_batch(table)
+            fut.release()
+            nb += 1
+            n, nbad, err = _batch_stats(table)
+            written += n
+            failed += nbad
+            first_err = first_err or err
+            if bar is not None:
+                bar.update(n)
+            if on_batch is not None:
+                on_batch(nb, written)
+    finally:
+        if bar is not None:
+            bar.close()
+        for f in futures:
+            if not f.done():
+                f.cancel()
+    n_lost = sum(len(b) for b in lost)
+    if n_lost:
+        log(f"{n_lost} cases in {len(lost)} batches were not run ({lost_reason}); "
+            "run again with --resume to retry them")
+    return SweepReport(sweep.n_cases, skipped, written, failed, len(batches), time.perf_counter() - t0, st.path,
+                       scheduler=client.scheduler.address, dashboard=dashboard, n_workers=n_workers,
+                       first_error=first_err, n_lost=n_lost)

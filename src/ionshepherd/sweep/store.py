@@ -1,36 +1,46 @@
-"""The sweep's store: a folder of Parquet part files, one per batch, and ``_sweep.json``.
+"""The sweep's store: a folder of Parquet part files, one per batch, ``_sweep.json`` and, while a run
+writes it, ``_sweep.lock``.
 
 Each part file is written to a temporary file and moved into place with :func:`os.replace`; a
-killed sweep keeps every batch that finished.  The column types come from the sweep alone
+killed sweep keeps every batch that finished.  One run at a time writes a store: it holds the
+store's lock (:class:`StoreLock`, the owner's pid and host), a second run is refused while the
+owner lives, and the lock of a killed run is taken over.  The readers drop a case found twice.  The column types come from the sweep alone
 (:func:`output_kind`, the parameters' kinds), so that every part file types every column alike.
 pyarrow and pandas are imported inside the functions that need them.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
 import time
 import uuid
 from pathlib import Path
-from typing import Sequence
+from typing import Callable, Sequence
 
 from ..errors import IonShepherdError
 from .keys import is_number, parse_key, to_python
+from .lock import StoreLock
 from .spec import Parameter, Sweep
 
-__all__ = ["SweepStore", "read_store", "output_kind", "param_kind", "param_column", "output_column", "output_type",
+__all__ = ["SweepStore", "StoreLock", "read_store", "output_kind", "param_kind", "param_column", "output_column", "output_type",
            "finish_table"]
 
 
 class SweepStore:
-    """A folder of Parquet part files, one per batch, and ``_sweep.json``.
+    """A folder of Parquet part files, one per batch, ``_sweep.json`` and, while a run writes, ``_sweep.lock``.
 
     Columns: ``case_id`` (int64), one column per parameter (named by its key; numbers as float64,
     strings as strings, lists and tables as JSON text), one per output (named by its path;
     lists of numbers as list<double>), ``status``, ``error``, ``batch_wall_s`` (the batch's
     evaluation time, the same for every row of a batch) and ``worker``.
+
+    A case is in the store once: one run at a time writes it (:meth:`open_for` takes the
+    :class:`StoreLock`), and the readers (:meth:`read`, :meth:`done_ids`, :func:`read_store`) drop
+    any second row of a case all the same (a store written by two runs at once before stores had a
+    lock, or part files copied in by hand).
     """
 
     #: The sweep's description.  Its leading underscore makes pyarrow.dataset and pandas.read_parquet
@@ -38,6 +48,8 @@ class SweepStore:
     MANIFEST = "_sweep.json"
     #: Where earlier stores kept it (still read, and renamed on --resume).
     LEGACY_MANIFEST = "sweep.json"
+    #: The lock file (:class:`StoreLock`), skipped by pyarrow and pandas as ``_sweep.json`` is.
+    LOCK = StoreLock.NAME
 
     def __init__(self, path: str | os.PathLike):
         self.path = Path(path)
@@ -50,51 +62,100 @@ class SweepStore:
                 return json.loads(m.read_text(encoding="utf-8"))
         return None
 
-    def check_target(self, *, resume: bool) -> None:
-        """The checks of :meth:`open_for` that need no sweep (it writes nothing)."""
+    def lock(self) -> StoreLock:
+        """The store's lock (not taken: see :meth:`StoreLock.acquire`, or :meth:`open_for`)."""
+        return StoreLock(self.path)
+
+    def check_target(self, *, resume: bool, check_lock: bool = True) -> None:
+        """The checks of :meth:`open_for` that need no sweep (it writes nothing): the folder, the lock
+        (refused while a live run holds it; ``check_lock=False`` when the caller holds it), the manifest."""
         from ..io.atomic import OUTPUT_MARKER
 
         if self.path.exists() and not self.path.is_dir():
             raise IonShepherdError(f"{self.path}: exists and is not a folder; choose another --out")
+        if check_lock and self.path.is_dir():
+            self.lock().check()
         man = self.manifest()
         if man is None and resume:
             raise IonShepherdError(f"{self.path}: holds no sweep to resume (no {self.MANIFEST}); "
                                    "drop --resume to start the sweep, or pass the --out folder of the interrupted run")
-        if man is None and self.path.exists() and any(p.name != OUTPUT_MARKER for p in self.path.iterdir()):
+        if man is None and self.path.exists() and any(p.name != OUTPUT_MARKER and not _is_lock_file(p.name)
+                                                      for p in self.path.iterdir()):
             raise IonShepherdError(f"{self.path}: folder is not empty and holds no {self.MANIFEST}; "
                                    "choose a new --out folder")
         if man is not None and not resume:
             raise IonShepherdError(f"{self.path}: already holds a sweep ({len(self.done_ids())} cases done); "
                                    "pass --resume to run the missing cases, or choose a new --out")
 
-    def open_for(self, sweep: Sweep, *, resume: bool) -> None:
-        """Create the store for ``sweep``, or check that an existing one belongs to it (``resume``)."""
+    def open_for(self, sweep: Sweep, *, resume: bool, log: Callable[[str], None] | None = None) -> StoreLock:
+        """Create the store for ``sweep``, or check that an existing one belongs to it (``resume``),
+        and take its lock; the caller releases the lock it returns (:meth:`StoreLock.release`, or
+        ``with``) when it has written its last part file.
+
+        A stale lock (of a run that was killed) is taken over with one ``log`` line.  On a refusal
+        nothing is left behind: a folder this call created is removed again.
+
+        Raises
+        ------
+        IonShepherdError
+            If another live run holds the lock, if the folder holds something else than this sweep's
+            store, or holds it and ``resume`` is False.
+        """
         from ..io.atomic import OUTPUT_MARKER, write_text_atomic
 
         self.check_target(resume=resume)
-        man = self.manifest()
-        if man is not None and man.get("fingerprint") != sweep.fingerprint():
-            raise IonShepherdError(f"{self.path}: was written by a different sweep (the sweep file, its base "
-                                   "scenario or its seed changed); choose a new --out to run the new one")
-        self.path.mkdir(parents=True, exist_ok=True)
-        (self.path / OUTPUT_MARKER).write_text("This folder is written by ionshepherd sweep.\n")
-        info = sweep.as_dict()
-        info["created"] = (man or {}).get("created", time.strftime("%Y-%m-%dT%H:%M:%S"))
-        info["base_scenario"] = sweep.base
-        write_text_atomic(self.path / self.MANIFEST, json.dumps(info, indent=2, default=str))
-        if (self.path / self.LEGACY_MANIFEST).exists():
-            (self.path / self.LEGACY_MANIFEST).unlink()
+        created = _missing_ancestors(self.path)
+        try:
+            self.path.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise IonShepherdError(f"{self.path}: cannot create the store ({exc.strerror or exc}); "
+                                   "choose another --out") from None
+        lock = self.lock()
+        try:
+            lock.acquire(log)
+            # again under the lock: another run may have written the folder since the first look
+            self.check_target(resume=resume, check_lock=False)
+            man = self.manifest()
+            if man is not None and man.get("fingerprint") != sweep.fingerprint():
+                raise IonShepherdError(f"{self.path}: was written by a different sweep (the sweep file, its base "
+                                       "scenario or its seed changed); choose a new --out to run the new one")
+            (self.path / OUTPUT_MARKER).write_text("This folder is written by ionshepherd sweep.\n")
+            info = sweep.as_dict()
+            info["created"] = (man or {}).get("created", time.strftime("%Y-%m-%dT%H:%M:%S"))
+            info["base_scenario"] = sweep.base
+            write_text_atomic(self.path / self.MANIFEST, json.dumps(info, indent=2, default=str))
+            if (self.path / self.LEGACY_MANIFEST).exists():
+                (self.path / self.LEGACY_MANIFEST).unlink()
+        except BaseException:
+            lock.release()
+            if created and self.manifest() is None:
+                with contextlib.suppress(OSError):
+                    (self.path / OUTPUT_MARKER).unlink()
+                for d in created:  # deepest first; only folders left empty
+                    with contextlib.suppress(OSError):
+                        d.rmdir()
+            raise
+        return lock
 
     # -- parts -----------------------------------------------------------------------------------
     def parts(self) -> list[Path]:
         return sorted(self.path.glob("part-*.parquet"))
 
-    def done_ids(self) -> set[int]:
-        """Case ids already in the store (any status)."""
-        done: set[int] = set()
+    def case_ids(self) -> list[int]:
+        """Every row's case id, part file by part file (a case written twice appears twice)."""
+        ids: list[int] = []
         for p in self.parts():
-            done.update(self._read_part(p, columns=["case_id"]).column("case_id").to_pylist())
-        return done
+            ids.extend(self._read_part(p, columns=["case_id"]).column("case_id").to_pylist())
+        return ids
+
+    def done_ids(self) -> set[int]:
+        """Case ids already in the store (any status; a case written twice counts once)."""
+        return set(self.case_ids())
+
+    def n_duplicates(self) -> int:
+        """Rows of a case already found in an earlier part file (0 for a store written by one run at a time)."""
+        ids = self.case_ids()
+        return len(ids) - len(set(ids))
 
     @staticmethod
     def _read_part(p: Path, columns: Sequence[str] | None = None):
@@ -125,7 +186,8 @@ class SweepStore:
         return dest
 
     def read(self, *, columns: Sequence[str] | None = None):
-        """All rows as a pandas DataFrame, sorted by case id (a case written twice keeps its first row)."""
+        """All rows as a pandas DataFrame, sorted by case id, one row per case (a case written twice
+        keeps the row of the first part file in name order; ``case_id`` is always read)."""
         import pandas as pd
         import pyarrow as pa
 
@@ -133,13 +195,29 @@ class SweepStore:
         for p in self.parts():
             t = self._read_part(p).replace_schema_metadata(None)
             if columns is not None:
-                t = t.select([c for c in columns if c in t.column_names])
+                t = t.select(["case_id"] + [c for c in columns if c in t.column_names and c != "case_id"])
             tables.append(t)
         if not tables:
             return pd.DataFrame({"case_id": pd.Series([], dtype="int64")})
         t = pa.concat_tables(tables, promote_options="permissive")
         df = t.to_pandas()
-        return df.drop_duplicates("case_id").sort_values("case_id").reset_index(drop=True)
+        return df.drop_duplicates("case_id").sort_values("case_id", kind="stable").reset_index(drop=True)
+
+
+def _is_lock_file(name: str) -> bool:
+    """The lock and its transient files (a lock being created, a stale one being removed)."""
+    lock = StoreLock.NAME
+    return name == lock or name.startswith(f"{lock}.stale-") or (name.startswith(f".{lock}.") and name.endswith(".tmp"))
+
+
+def _missing_ancestors(path: Path) -> list[Path]:
+    """``path`` and its ancestors that do not exist yet, deepest first (what ``mkdir(parents=True)`` makes)."""
+    out: list[Path] = []
+    p = path.absolute()
+    while not p.exists() and p != p.parent:
+        out.append(p)
+        p = p.parent
+    return out
 
 
 def read_store(path: str | os.PathLike):
