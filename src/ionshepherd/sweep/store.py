@@ -115,6 +115,7 @@ class SweepStore:
             lock.acquire(log)
             # again under the lock: another run may have written the folder since the first look
             self.check_target(resume=resume, check_lock=False)
+            self._remove_leftovers()
             man = self.manifest()
             if man is not None and man.get("fingerprint") != sweep.fingerprint():
                 raise IonShepherdError(f"{self.path}: was written by a different sweep (the sweep file, its base "
@@ -136,6 +137,14 @@ class SweepStore:
                         d.rmdir()
             raise
         return lock
+
+    def _remove_leftovers(self) -> None:
+        """Remove the temporary files of a run that was killed while it wrote (a part file or the manifest
+        cut short: ``.part-....parquet.XXXX.tmp``); safe only under the lock, when no other run writes."""
+        for pattern in (".part-*.parquet.*.tmp", f".{self.MANIFEST}.*.tmp"):
+            for p in self.path.glob(pattern):
+                with contextlib.suppress(OSError):
+                    p.unlink()
 
     # -- parts -----------------------------------------------------------------------------------
     def parts(self) -> list[Path]:
