@@ -22,7 +22,7 @@ import pytest
 from ionshepherd import sweep as S
 from ionshepherd.cli import main
 from ionshepherd.errors import IonShepherdError
-from ionshepherd.sweep.lock import StoreLock, _process_start
+from ionshepherd.sweep.lock import StoreLock, _proc_stat, _process_start
 
 from .helpers import ROOT, _assert_same_frames, _attitude, _frame
 
@@ -156,6 +156,8 @@ def test_a_lock_held_by_a_sleeping_process_is_refused(tmp_path, capsys):
 
 @pytest.mark.parametrize("case, stale", [
     ("dead pid", True),
+    ("exited, not reaped", True),              # a SIGKILLed child its parent has not waited for: a zombie
+    ("no such pid", True),
     ("pid reused by another process", True),   # the pid is alive, but its process started at another time
     ("machine restarted", True),               # the boot id differs
     ("other host, active", False),
@@ -168,8 +170,20 @@ def test_stale_or_live(tmp_path, case, stale):
     store.mkdir()
     me = os.getpid()
     start = _process_start(me)
+    zombie = None
     if case == "dead pid":
         _write_lock(store, pid=_dead_pid())
+    elif case == "exited, not reaped":
+        zombie = subprocess.Popen([sys.executable, "-c", "pass"])
+        t0 = time.monotonic()
+        while (_proc_stat(zombie.pid) or ("?",))[0] != "Z":
+            if _proc_stat(zombie.pid) is None or time.monotonic() - t0 > 30:
+                zombie.wait()
+                pytest.skip("no /proc/PID/stat here")
+            time.sleep(0.01)
+        _write_lock(store, pid=zombie.pid)
+    elif case == "no such pid":
+        _write_lock(store, pid=10**20)
     elif case == "pid reused by another process":
         if start is None:
             pytest.skip("no /proc/PID/stat here")
@@ -187,6 +201,9 @@ def test_stale_or_live(tmp_path, case, stale):
             os.utime(store / StoreLock.NAME, (t, t))
     logs: list[str] = []
     lock = StoreLock(store)
+    if zombie is not None:
+        assert "has exited" in lock.stale_reason(*lock.read()[::2])
+        zombie.wait()
     if stale:
         lock.acquire(logs.append)
         assert len(logs) == 1 and "took over the stale lock" in logs[0]

@@ -34,14 +34,22 @@ def _boot_id() -> str | None:
         return None
 
 
-def _process_start(pid: int) -> int | None:
-    """The start time of process ``pid`` in clock ticks since boot (Linux ``/proc/PID/stat``, field 22),
-    or None where it cannot be read: with the pid it names one process, not a later one given its pid."""
+def _proc_stat(pid: int) -> tuple[str, int] | None:
+    """``(state, start time)`` of process ``pid`` (Linux ``/proc/PID/stat``, fields 3 and 22: ``"Z"`` for a
+    process that has exited and not been reaped; clock ticks since boot), or None where it cannot be read."""
     try:
         text = Path(f"/proc/{pid}/stat").read_text()
-        return int(text[text.rindex(")") + 2:].split()[19])
+        fields = text[text.rindex(")") + 2:].split()
+        return fields[0], int(fields[19])
     except (OSError, ValueError, IndexError):
         return None
+
+
+def _process_start(pid: int) -> int | None:
+    """The start time of process ``pid`` (``/proc/PID/stat``), or None: with the pid it names one process,
+    not a later one given the same pid."""
+    st = _proc_stat(pid)
+    return None if st is None else st[1]
 
 
 class StoreLock:
@@ -120,8 +128,12 @@ class StoreLock:
             return f"process {pid} is gone"
         except PermissionError:  # alive, another user's
             pass
-        start = _process_start(pid)
-        if info.get("process_start") is not None and start is not None and start != info["process_start"]:
+        except (OverflowError, ValueError):
+            return f"pid {pid} is not a process"
+        st = _proc_stat(pid)
+        if st is not None and st[0] in ("Z", "X"):  # exited (SIGKILL), not yet reaped by its parent
+            return f"process {pid} has exited"
+        if info.get("process_start") is not None and st is not None and st[1] != info["process_start"]:
             return f"pid {pid} is now another process"
         return None
 
