@@ -1,21 +1,27 @@
 """The ``ionshepherd`` command line: a thin layer over the library.
 
 ``main(argv)`` is testable without a subprocess; it returns an exit code.  Errors that a user
-caused (a bad scenario key, a missing file) are printed as one line on stderr with exit code 2;
-nothing is written on failure.
+caused (a bad scenario key, a missing file) and failures of the operating system (a folder not
+writable, a full disk, a name too long, a folder where a file is expected, a damaged JSON file)
+are printed here, at one place, as one line on stderr with exit code 2 (:func:`error_line`);
+``ionshepherd --debug COMMAND ...`` raises them instead, with the traceback.  Ctrl-C ends with exit
+code 130, SIGTERM (in the commands that handle it) with 143.
 """
 
 from __future__ import annotations
 
 import argparse
+import errno
 import importlib
+import json
+import os
 import platform
 import sys
 
 from . import __version__
 from .errors import IonShepherdError
 
-__all__ = ["COMMANDS", "main", "build_parser", "versions_text"]
+__all__ = ["COMMANDS", "main", "build_parser", "versions_text", "error_line"]
 
 #: The sub-commands, in the order ``--help`` lists them: ``{name: (module, help)}``, the module under
 #: ``ionshepherd.commands`` that registers the sub-command with ``add_parser(subparsers)``.  Only the
@@ -74,6 +80,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         description="Ion beam shepherd toolkit: plume force on debris, relative motion, budgets.",
     )
     parser.add_argument("--version", action=_VersionAction)
+    parser.add_argument("--debug", action="store_true", help=_DEBUG_HELP)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     loaded = None
     if command in COMMANDS:
@@ -83,7 +90,58 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
             sub.add_parser(name, help=help_text, add_help=False)
         elif name not in sub.choices:  # the module registers all its commands (sweep, sweep-plot) at once
             importlib.import_module(f".commands.{module_name}", __package__).add_parser(sub)
+            for own, (mod, _) in COMMANDS.items():  # --debug after the command name too
+                if mod == module_name and own in sub.choices:
+                    sub.choices[own].add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                                                  help=_DEBUG_HELP)
     return parser
+
+
+_DEBUG_HELP = "on an error, show the Python traceback instead of one line"
+
+#: What to do about an :class:`OSError`, by ``errno`` (the ``fix:`` of its one line).
+_OS_FIXES: dict[int, str] = {
+    errno.EACCES: "check the permissions of the path, or choose a folder you can write to",
+    errno.EPERM: "check the permissions of the path, or choose a folder you can write to",
+    errno.EROFS: "choose a folder on a writable file system",
+    errno.ENOSPC: "free some disk space, or choose a folder on another disk",
+    errno.EDQUOT: "free some space in your disk quota, or choose a folder on another disk",
+    errno.EFBIG: "choose a folder on a file system that takes larger files",
+    errno.ENAMETOOLONG: "a shorter name (at most 255 bytes per file or folder name on most file systems)",
+    errno.EISDIR: "the name of a file, not of a folder",
+    errno.ENOTDIR: "a path whose parents are all folders (one of them is a file)",
+    errno.ENOENT: "the path of an existing file or folder",
+    errno.EEXIST: "another name, or remove the file that is there",
+    errno.ENOTEMPTY: "another name, or an empty folder",
+    errno.ELOOP: "a path without a loop of symbolic links",
+    errno.EMFILE: "close other programs' files, or raise the limit of open files (ulimit -n)",
+    errno.ENFILE: "close other programs' files",
+    errno.EIO: "check the disk (an input/output error), or choose a folder on another disk",
+    errno.ENXIO: "a regular file, not a device or a FIFO",
+    errno.ECONNREFUSED: "check the --scheduler address and that the scheduler is running",
+    errno.ETIMEDOUT: "check the --scheduler address and the network, or raise --connect-timeout",
+}
+
+
+def _one_line(text: str) -> str:
+    """``text`` on one line (an error message with line breaks joined by "; ")."""
+    return "; ".join(line.strip() for line in str(text).splitlines() if line.strip())
+
+
+def error_line(exc: BaseException) -> str:
+    """The one line printed for an error: ``PATH: what happened (fix: ...)`` for an :class:`OSError`,
+    the message of an :class:`~ionshepherd.errors.IonShepherdError` (it names the file, the table and
+    the key), a located message for a damaged JSON file."""
+    if isinstance(exc, OSError) and not (exc.errno is None and exc.filename is None):
+        what = exc.strerror or str(exc)
+        names = [os.fsdecode(f) for f in (exc.filename, exc.filename2) if f is not None]
+        head = " -> ".join(names) + ": " if names else ""
+        fix = _OS_FIXES.get(exc.errno, "check the path and the folder it is in")
+        return _one_line(f"{head}{what} (fix: {fix})")
+    if isinstance(exc, json.JSONDecodeError):
+        return _one_line(f"damaged JSON file: {exc.msg} at line {exc.lineno} column {exc.colno} "
+                         "(fix: restore the file from the run that wrote it, or run that command again)")
+    return _one_line(str(exc))
 
 
 def _command_name(argv: list[str]) -> str | None:
@@ -105,19 +163,23 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 1
+    debug = getattr(args, "debug", False)
     try:
         return int(args.func(args) or 0)
-    except (IonShepherdError, FileExistsError) as exc:
-        print(f"ionshepherd {args.command}: error: {exc}", file=sys.stderr)
-        return 2
     except BrokenPipeError:  # `ionshepherd ... | head`: the reader left, nothing to report
-        import os
-
+        if debug:
+            raise
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
-    except KeyboardInterrupt:
-        print(f"ionshepherd {args.command}: interrupted", file=sys.stderr)
-        return 130
+    except (IonShepherdError, OSError, json.JSONDecodeError) as exc:
+        if debug:
+            raise
+        print(f"ionshepherd {args.command}: error: {error_line(exc)}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt as exc:
+        code = int(getattr(exc, "exit_code", 130))  # 143: SIGTERM, raised as a KeyboardInterrupt by the command
+        print(f"ionshepherd {args.command}: {'terminated' if code == 143 else 'interrupted'}", file=sys.stderr)
+        return code
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -110,27 +110,36 @@ def test_plots(tmp_path, capsys, examples_dir):
             "campaign_impulse.png"} <= names
 
 
-def test_checkpoint_refuses_to_overwrite_another_file(tmp_path, capsys, examples_dir):
+def test_checkpoint_never_replaces_a_file_that_is_not_a_checkpoint(tmp_path, capsys, examples_dir):
+    # issue 12: "or --overwrite to replace it" was advised for the scenario itself, and following it
+    # replaced the scenario with an .npz; a file that is not a checkpoint is now refused with or without it
     sc = _scenario(tmp_path, examples_dir)
     text = sc.read_text()
-    # the scenario itself, or any other file: refused, and left intact
-    assert main(["campaign", str(sc), "--checkpoint", str(sc), "--max-segments", "1"]) == 2
-    err = capsys.readouterr().err
-    assert "--checkpoint" in err and "--overwrite" in err
-    assert sc.read_text() == text
+    for extra in ([], ["--overwrite"]):
+        assert main(["campaign", str(sc), "--checkpoint", str(sc), "--max-segments", "1", *extra]) == 2
+        err = capsys.readouterr().err
+        assert "--checkpoint" in err and str(sc) in err and "--overwrite" not in err
+        assert sc.read_text() == text
     other = tmp_path / "notes.npz"
     other.write_bytes(b"not a checkpoint")
-    assert main(["campaign", str(sc), "--checkpoint", str(other), "--max-segments", "1"]) == 2
-    assert other.read_bytes() == b"not a checkpoint"
+    for extra in ([], ["--overwrite"]):
+        assert main(["campaign", str(sc), "--checkpoint", str(other), "--max-segments", "1", *extra]) == 2
+        assert other.read_bytes() == b"not a checkpoint"
     capsys.readouterr()
-    # --overwrite replaces it; a checkpoint of this scenario is replaced without it
-    assert main(["campaign", str(sc), "--checkpoint", str(other), "--max-segments", "1", "--overwrite"]) == 3
-    assert main(["campaign", str(sc), "--checkpoint", str(other), "--max-segments", "1"]) == 3
-    # a checkpoint of another scenario is refused
+    # a checkpoint of this scenario is replaced without --overwrite
+    ck = tmp_path / "c.npz"
+    assert main(["campaign", str(sc), "--checkpoint", str(ck), "--max-segments", "1"]) == 3
+    assert main(["campaign", str(sc), "--checkpoint", str(ck), "--max-segments", "1"]) == 3
+    # a checkpoint of another scenario is refused, and replaced only with --overwrite
     b = _scenario(tmp_path, examples_dir, name="b.toml", drop=("main_isp_s",))
     capsys.readouterr()
-    assert main(["campaign", str(b), "--checkpoint", str(other), "--max-segments", "1"]) == 2
-    assert "not a checkpoint of this scenario" in capsys.readouterr().err
+    before = ck.read_bytes()
+    assert main(["campaign", str(b), "--checkpoint", str(ck), "--max-segments", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "checkpoint of another scenario" in err and "--overwrite" in err
+    assert ck.read_bytes() == before
+    assert main(["campaign", str(b), "--checkpoint", str(ck), "--max-segments", "1", "--overwrite"]) == 3
+    assert ck.read_bytes() != before
 
 
 def test_debris_ahead_is_a_scenario_error(tmp_path, capsys, examples_dir):

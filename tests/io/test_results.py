@@ -33,7 +33,8 @@ def test_scenario_hash_and_checkpoint_targets(tmp_path):
     other.write_text("not a checkpoint")
     with pytest.raises(ScenarioError, match="exists and is not a checkpoint"):
         check_checkpoint_target(other, scenario_hash(sc, "averaged"))
-    check_checkpoint_target(other, "x", overwrite=True)
+    with pytest.raises(ScenarioError, match="never replaced"):  # issue 12: not a checkpoint, --overwrite or not
+        check_checkpoint_target(other, "x", overwrite=True)
     check_checkpoint_target(tmp_path / "new.npz", "x")
     with pytest.raises(ScenarioError, match="--resume.*not found"):
         read_checkpoint(tmp_path / "missing.npz", "x")

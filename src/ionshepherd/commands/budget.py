@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from ..io.atomic import prepare_output_dir
+from ..io.atomic import check_output_dir, output_dir
 from ..io.results import finite_json
 from ..io.scenario import load_scenario
 from ..io.plots.budget import (
@@ -56,9 +56,12 @@ def _summary(res: BudgetResult) -> str:
 
 def run(args: argparse.Namespace) -> int:
     cmd = COMMANDS["budget"]
+    if args.plot:  # before the work: the folder can be made and written
+        check_output_dir(args.plot)
     res = cmd.run(cmd.read(load_scenario(args.scenario)))
     if args.plot:
-        plot_figures(res, prepare_output_dir(args.plot))
+        with output_dir(args.plot) as out:  # a failure removes the figures this run made
+            plot_figures(res, out)
     if args.json:
         print(json.dumps(finite_json(res.as_dict()), indent=2))
     else:

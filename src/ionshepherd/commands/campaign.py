@@ -10,19 +10,26 @@ Checkpoints (:mod:`ionshepherd.io.checkpoint`): with ``--checkpoint FILE`` the c
 continues from it, bit for bit (the campaign is integrated in independent segments, see
 :mod:`ionshepherd.mission.campaign`).  A checkpoint records a hash of the scenario and is refused
 for a different one.  Without ``--resume`` an existing FILE is replaced only if it is a checkpoint
-of the same scenario and mode, or with ``--overwrite``.
+of the same scenario and mode, or, with ``--overwrite``, a checkpoint of another one; a file that is
+not a checkpoint is never replaced.  SIGTERM is handled as Ctrl-C (a final checkpoint, then exit
+code 143; 130 for Ctrl-C).  The checkpoint and ``--plot`` destinations are checked before the
+campaign runs; a failure while plotting removes the figures this run made.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import signal
 import sys
+import threading
 import time
 from dataclasses import replace
+from typing import Iterator
 
 from ..errors import ScenarioError
-from ..io.atomic import prepare_output_dir
+from ..io.atomic import check_output_dir, check_output_file, output_dir
 from ..io.checkpoint import (
     check_checkpoint_target,
     read_checkpoint,
@@ -50,7 +57,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="wall-clock interval between checkpoints (default 30 s)")
     p.add_argument("--resume", action="store_true", help="continue from --checkpoint FILE")
     p.add_argument("--overwrite", action="store_true",
-                   help="replace an existing --checkpoint FILE that is not a checkpoint of this scenario")
+                   help="replace an existing --checkpoint FILE that is a checkpoint of another scenario or mode "
+                   "(a file that is not a checkpoint is never replaced)")
     p.add_argument("--max-segments", type=int, default=None, help=argparse.SUPPRESS)  # tests: pause after N
     p.set_defaults(func=run)
 
@@ -76,6 +84,57 @@ def _summary_text(res: CampaignResult) -> str:
     return "\n".join(lines)
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread like Ctrl-C so that the campaign stops the same way; the
+    command line ends with :attr:`exit_code` (128 + 15)."""
+
+    exit_code = 128 + signal.SIGTERM
+
+
+def _raise_terminated(signum, frame) -> None:
+    raise Terminated()
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt() -> Iterator[None]:
+    """While the campaign runs, SIGTERM raises :class:`Terminated` (only the main thread can set a
+    handler; elsewhere the signal keeps its handler)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.signal(signal.SIGTERM, _raise_terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
+@contextlib.contextmanager
+def _no_sigterm() -> Iterator[None]:
+    """Hold SIGTERM back while the final checkpoint is written (a second signal must not cut it)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    pending = []
+    old = signal.signal(signal.SIGTERM, lambda signum, frame: pending.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
+def done_km(state: CampaignState | None, start_altitude_m: float, span_km: float) -> float:
+    """How much of the descent a resumed ``state`` has done already, km (0 for a fresh campaign).
+
+    The progress bar starts there (tqdm's ``initial``), so that its rate and ETA count only the
+    descent of this run over the time of this run.
+    """
+    if state is None:
+        return 0.0
+    km = (start_altitude_m - float(state.history["altitude_m"][-1])) / 1e3
+    return round(min(max(km, 0.0), span_km), 1)
+
+
 def run(args: argparse.Namespace) -> int:
     cmd = COMMANDS["campaign"]
     sc = load_scenario(args.scenario)
@@ -87,17 +146,21 @@ def run(args: argparse.Namespace) -> int:
         raise ScenarioError("--checkpoint-every", f"got {args.checkpoint_every!r}", "a positive interval in s")
     digest = scenario_hash(sc, mode)
     state = read_checkpoint(args.checkpoint, digest) if args.resume else None
-    if args.checkpoint and not args.resume:
-        check_checkpoint_target(args.checkpoint, digest, getattr(args, "overwrite", False))
-    out = prepare_output_dir(args.plot) if args.plot else None
+    if args.checkpoint:  # every destination is checked before the campaign runs
+        if args.resume:
+            check_output_file(args.checkpoint)
+        else:
+            check_checkpoint_target(args.checkpoint, digest, getattr(args, "overwrite", False))
+    if args.plot:
+        check_output_dir(args.plot)
     bc = cs.case.budget
     span_km = (bc.start_altitude_m - bc.end_altitude_m) / 1e3
     bar = None
     try:
         from tqdm import tqdm
 
-        bar = tqdm(total=round(span_km, 1), unit="km", file=sys.stderr, disable=None, leave=False,
-                   desc=f"campaign ({mode})")
+        bar = tqdm(total=round(span_km, 1), initial=done_km(state, bc.start_altitude_m, span_km), unit="km",
+                   file=sys.stderr, disable=None, leave=False, desc=f"campaign ({mode})")
     except ImportError:  # pragma: no cover - tqdm is a dependency, but keep the command usable
         pass
 
@@ -115,11 +178,13 @@ def run(args: argparse.Namespace) -> int:
             last["written"] = time.monotonic()
 
     try:
-        run = cmd.run(cs, mode=mode, state=state, on_segment=on_segment, max_segments=args.max_segments,
-                      progress=progress, windows=False)
-    except KeyboardInterrupt:
+        with _sigterm_as_interrupt():
+            run = cmd.run(cs, mode=mode, state=state, on_segment=on_segment, max_segments=args.max_segments,
+                          progress=progress, windows=False)
+    except KeyboardInterrupt:  # Ctrl-C, or SIGTERM (Terminated)
         if args.checkpoint and last["state"] is not None:
-            write_checkpoint(args.checkpoint, last["state"], digest)
+            with _no_sigterm():
+                write_checkpoint(args.checkpoint, last["state"], digest)
             print(f"ionshepherd campaign: checkpoint of segment {last['state'].segment} written to {args.checkpoint}",
                   file=sys.stderr)
         raise
@@ -137,8 +202,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"ionshepherd campaign: {res.status} (at {res.final_altitude_m / 1e3:.2f} km after "
               f"{res.duration_s / 86400:.1f} days; end altitude {bc.end_altitude_m / 1e3:g} km): not complete",
               file=sys.stderr)
-    if out is not None:
-        plot_campaign(res, out)
+    if args.plot:
+        with output_dir(args.plot) as out:
+            plot_campaign(res, out)
     warn = res.propellant_warning()
     if warn:
         print(f"ionshepherd campaign: warning: {warn}", file=sys.stderr)

@@ -13,6 +13,7 @@ import sys
 
 from ..beam.force import METHODS
 from ..beam.projection import CONTOUR_KINDS
+from ..io.atomic import check_output_file
 from ..io.scenario import load_scenario
 from ..registry import COMMANDS, as_scenario_error
 
@@ -37,6 +38,8 @@ def run(args: argparse.Namespace) -> int:
         from .render import run_force_image
 
         return run_force_image(args)
+    if args.plot:  # before the work: the file can be written
+        check_output_file(args.plot, overwrite=args.overwrite)
     cmd = COMMANDS["force"]
     case = cmd.read(load_scenario(args.scenario))
     res = cmd.run(case, method=args.method, contour=args.contour)

@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
+from ..io.atomic import check_output_file
 from ..io.scenario import load_scenario
 from ..registry import COMMANDS
 
@@ -34,10 +35,9 @@ def run(args: argparse.Namespace) -> int:
     from ..io.images import write_png
 
     out = Path(args.output)
-    if out.exists() and not args.overwrite:
-        raise FileExistsError(f"{out}: exists; refusing to overwrite it (pass --overwrite to replace it)")
     if out.suffix.lower() != ".png":
         raise InputError("--output", f"{str(out)!r} is not a .png file", "a file name ending in .png")
+    check_output_file(out, overwrite=args.overwrite)  # before the work: exists, a folder, not writable
     cmd = COMMANDS["render"]
     case = cmd.read(load_scenario(args.scenario))
     res = cmd.run(case)
@@ -63,6 +63,8 @@ def run_force_image(args: argparse.Namespace) -> int:
     if getattr(args, "contour", None):
         raise InputError("--contour", "does not apply with --image: the photo gives the contour",
                          "drop --contour, or drop --image to use the mesh's contour")
+    if args.plot:
+        check_output_file(args.plot, overwrite=args.overwrite)
     case = read_image_force(load_scenario(args.scenario))
     run = COMMANDS["force"].run(case, method=args.method, image=args.image)
     for message in run.warnings:

@@ -6,7 +6,7 @@ import argparse
 import sys
 import time
 
-from ..io.atomic import prepare_output_dir
+from ..io.atomic import output_dir
 from ..io.report import write_report
 from ..reproduce import campaign, seed000_budget, seed000_relative, seed001, seed001_camera, seed001_surface
 
@@ -32,20 +32,22 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    out = prepare_output_dir(args.out)
-    sections = []
-    for name in args.only or PARTS:
-        t0 = time.perf_counter()
-        sections.extend(PART_MODULES[name].build(out, quick=args.quick))
-        print(f"reproduce: {name} done in {time.perf_counter() - t0:.1f} s", file=sys.stderr)
-    from .. import __version__
+    # output_dir checks the folder before any part is built, and on a failure (or Ctrl-C) removes
+    # the files this run made in it
+    with output_dir(args.out) as out:
+        sections = []
+        for name in args.only or PARTS:
+            t0 = time.perf_counter()
+            sections.extend(PART_MODULES[name].build(out, quick=args.quick))
+            print(f"reproduce: {name} done in {time.perf_counter() - t0:.1f} s", file=sys.stderr)
+        from .. import __version__
 
-    report = write_report(
-        sections,
-        out,
-        title="ionshepherd: reproduction of the seed papers",
-        preamble=f"<p>ionshepherd {__version__}. Each row gives the value printed in the seed, ours, and the "
-        "relative difference; rows outside the stated tolerance are red and explained in the notes.</p>",
-    )
+        report = write_report(
+            sections,
+            out,
+            title="ionshepherd: reproduction of the seed papers",
+            preamble=f"<p>ionshepherd {__version__}. Each row gives the value printed in the seed, ours, and the "
+            "relative difference; rows outside the stated tolerance are red and explained in the notes.</p>",
+        )
     print(report)
     return 0

@@ -14,7 +14,7 @@ import sys
 
 import numpy as np
 
-from ..io.atomic import prepare_output_dir
+from ..io.atomic import check_output_dir, output_dir
 from ..io.scenario import load_scenario
 from ..io.scenarios.simulation import (
     SimulationCase,
@@ -61,7 +61,8 @@ def _summary(case: SimulationCase, res: SimulationResult) -> str:
 def run(args: argparse.Namespace) -> int:
     cmd = COMMANDS["simulate"]
     case = cmd.read(load_scenario(args.scenario))
-    out = prepare_output_dir(args.plot) if args.plot else None
+    if args.plot:  # before the work: the folder can be made and written
+        check_output_dir(args.plot)
     bar = None
     try:
         from tqdm import tqdm
@@ -81,8 +82,9 @@ def run(args: argparse.Namespace) -> int:
     finally:
         if bar is not None:
             bar.close()
-    if out is not None:
-        plot_simulation(case, run.result, out)
+    if args.plot:
+        with output_dir(args.plot) as out:  # a failure removes the figures this run made
+            plot_simulation(case, run.result, out)
     if args.json:
         print(json.dumps(run.as_dict(), indent=2, allow_nan=False))
     else:

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Sequence
 
 from ..errors import IonShepherdError
+from ..io.atomic import check_output_dir, output_dir, regular_file
 from ..io.plots.sweep import plot_hist, plot_line, plot_map, quantity_values
 from ..io.plots.sweep import summary_plots as _summary_figures
 
@@ -77,6 +78,7 @@ def run(args: argparse.Namespace) -> int:
     if not args.connect_timeout > 0:
         raise IonShepherdError("--connect-timeout: expected a number of seconds > 0")
     store = Path(args.out) if args.out else Path("out") / "sweeps" / sweep.name
+    check_destinations(store, args.plot)
 
     def log(msg: str) -> None:
         print(f"ionshepherd sweep: {msg}", file=sys.stderr, flush=True)
@@ -111,9 +113,52 @@ def summary_plots(store: str | Path, out_dir: str | Path | None = None, *, quant
     """
     from ..sweep import read_store
 
+    out = Path(out_dir) if out_dir else Path(store) / "plots"
+    check_manifest(store)
+    check_output_dir(out)  # before the store is read
     man, df = read_store(store)
-    return _summary_figures(man, df, out_dir or Path(store) / "plots", quantities=quantities, x=x, y=y, by=by,
-                            kind=kind, where=where, source=store)
+    with output_dir(out):  # a failure (a bad --x, a full disk) removes what this call made: STORE/plots too
+        return _summary_figures(man, df, out, quantities=quantities, x=x, y=y, by=by, kind=kind, where=where,
+                                source=store)
+
+
+# --- destinations, checked before the work ----------------------------------------------------------------
+
+
+def check_manifest(store: str | Path) -> None:
+    """Refuse a store whose ``_sweep.json`` is damaged (not JSON, not an object) or not a regular file,
+    naming it; a store without one is left to :mod:`ionshepherd.sweep.store` (a new store, or its own
+    message)."""
+    from ..sweep.store import SweepStore
+
+    for name in (SweepStore.MANIFEST, SweepStore.LEGACY_MANIFEST):
+        m = Path(store) / name
+        if not (m.exists() or m.is_symlink()):
+            continue
+        regular_file(m, str(m), "the _sweep.json that ionshepherd sweep wrote")
+        fix = ("restore the file from a copy, or run the sweep again into a new --out folder "
+               "(the part files keep the rows: pandas.read_parquet(STORE))")
+        try:
+            man = json.loads(m.read_text(encoding="utf-8"))
+        except UnicodeDecodeError:
+            raise IonShepherdError(f"{m}: damaged sweep manifest (not UTF-8 text) (fix: {fix})") from None
+        except json.JSONDecodeError as exc:
+            raise IonShepherdError(f"{m}: damaged sweep manifest (not JSON: {exc.msg} at line {exc.lineno} "
+                                   f"column {exc.colno}) (fix: {fix})") from None
+        if not isinstance(man, dict) or not isinstance(man.get("parameters", []), list):
+            raise IonShepherdError(f"{m}: damaged sweep manifest (not the JSON object ionshepherd sweep writes) "
+                                   f"(fix: {fix})")
+        return
+
+
+def check_destinations(store: str | Path, plot: str | None) -> None:
+    """What ``ionshepherd sweep`` writes, checked before any case runs: the store's manifest is not
+    damaged, the store's folder and the ``--plot`` folder can be made and written (names that fit, no
+    file where a folder must be)."""
+    check_manifest(store)
+    check_output_dir(store, ours_only=False)
+    if plot:
+        check_output_dir(plot)
 
 
 def run_plot(args: argparse.Namespace) -> int:

@@ -21,7 +21,7 @@ from importlib import resources
 from importlib.resources.abc import Traversable
 from pathlib import Path
 
-from .atomic import prepare_output_dir, write_bytes_atomic
+from .atomic import check_output_dir, output_dir, write_bytes_atomic
 
 __all__ = ["EXAMPLE_SUFFIXES", "examples_root", "example_names", "example_path", "example_summary", "copy_examples"]
 
@@ -105,14 +105,16 @@ def copy_examples(dest: str | os.PathLike, *, overwrite: bool = False) -> list[P
     :func:`~ionshepherd.io.atomic.prepare_output_dir`, a folder that exists, is not empty and was not
     made by ionshepherd is refused.  A file that exists in ``dest`` (a copy the user may have edited)
     is never replaced unless ``overwrite`` is True: without it, if any of them exists, nothing is
-    written and :class:`FileExistsError` names them.
+    written and :class:`FileExistsError` names them.  Everything is checked before the first file is
+    written (:func:`~ionshepherd.io.atomic.check_output_dir`), and a failure on the way (a full disk)
+    removes the files and folders this call made (:func:`~ionshepherd.io.atomic.output_dir`).
     """
     files = list(_walk(_resource_root()))
-    # refuses a user's folder before anything is written; in a folder ionshepherd made it only renews
-    # the marker, and a new folder has no clashes
-    out = prepare_output_dir(dest)
+    # refuses a user's folder, or one that cannot be written, before anything is written
+    out = check_output_dir(dest)
     clash = [name for name, _ in files if (out / name).exists()]
     if clash and not overwrite:
         shown = ", ".join(clash[:3]) + (f" and {len(clash) - 3} more" if len(clash) > 3 else "")
         raise FileExistsError(f"{out}: {shown} exist; refusing to overwrite them (pass --overwrite to replace them)")
-    return [write_bytes_atomic(out / name, node.read_bytes()) for name, node in files]
+    with output_dir(out):
+        return [write_bytes_atomic(out / name, node.read_bytes()) for name, node in files]

@@ -7,12 +7,13 @@ Writing goes through :func:`ionshepherd.io.atomic.atomic_path` (a file is comple
 from __future__ import annotations
 
 import os
+import stat
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
-from .atomic import atomic_path
+from .atomic import atomic_path, file_kind
 
 __all__ = ["write_png", "read_image"]
 
@@ -49,11 +50,19 @@ def read_image(path: str | os.PathLike) -> np.ndarray:
     from PIL import Image, UnidentifiedImageError
 
     p = Path(path)
-    if p.is_dir():
+    try:  # stat, not open: a FIFO opened for reading blocks until a writer comes
+        st = os.stat(p)
+    except (FileNotFoundError, NotADirectoryError):
+        raise InputError("image", f"{str(p)!r} not found", "the path of a PNG or JPEG photo") from None
+    except OSError as exc:
+        raise InputError("image", f"cannot read {str(p)!r}: {exc.strerror or exc}",
+                         "a photo file you can read (check its permissions and its name)") from None
+    if stat.S_ISDIR(st.st_mode):
         raise InputError("image", f"{str(p)!r} is a folder, not an image file",
                          "the path of a PNG or JPEG photo file (e.g. a file inside that folder)")
-    if not p.is_file():
-        raise InputError("image", f"{str(p)!r} not found", "the path of a PNG or JPEG photo")
+    if not stat.S_ISREG(st.st_mode):
+        raise InputError("image", f"{str(p)!r} is {file_kind(st.st_mode)}, not a regular file",
+                         "the path of a PNG or JPEG photo file")
     try:
         with Image.open(p) as img:
             img.load()

@@ -14,6 +14,7 @@ from __future__ import annotations
 import difflib
 import math
 import os
+import stat
 import tomllib
 from pathlib import Path
 from typing import Any, Iterable, Sequence
@@ -21,6 +22,7 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 
 from ..errors import ScenarioError
+from .atomic import file_kind
 
 __all__ = ["Scenario", "Section", "load_scenario", "REQUIRED"]
 
@@ -302,18 +304,27 @@ class Scenario:
 def load_scenario(path: str | os.PathLike) -> Scenario:
     """Read a TOML scenario file.
 
+    The path is checked with :func:`os.stat` before it is opened: a folder, a FIFO (which would block
+    the read for ever), a device or a socket is refused at once.
+
     Raises
     ------
     ScenarioError
-        If the file is missing, unreadable or not valid TOML (the message gives the line).
+        If the file is missing, not a regular file, unreadable or not valid TOML (the message gives
+        the line).
     """
     p = Path(path)
+    fix = "the path of a scenario .toml file"
     try:
+        st = os.stat(p)
+        if not stat.S_ISREG(st.st_mode):
+            raise ScenarioError("file", f"{str(p)!r} is {file_kind(st.st_mode)}, not a regular file", fix)
         text = p.read_bytes()
-    except FileNotFoundError:
-        raise ScenarioError("file", f"{str(p)!r} not found", "the path of a scenario .toml file") from None
+    except (FileNotFoundError, NotADirectoryError):
+        raise ScenarioError("file", f"{str(p)!r} not found", fix) from None
     except OSError as exc:
-        raise ScenarioError("file", f"cannot read {str(p)!r}: {exc.strerror}") from None
+        raise ScenarioError("file", f"cannot read {str(p)!r}: {exc.strerror or exc}",
+                            "a scenario file you can read (check its permissions and its name)") from None
     try:
         data = tomllib.loads(text.decode("utf-8"))
     except UnicodeDecodeError:
