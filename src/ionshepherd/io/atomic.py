@@ -36,7 +36,7 @@ _PATH_MAX_BYTES = 4096
 
 
 def file_kind(mode: int) -> str:
-    """What a file that is not a regular file is, in words (``"a FIFO (named pipe)"``, ``"a folder"``, ...),
+    """What a file is, in words (``"a file"``, ``"a folder"``, ``"a FIFO (named pipe)"``, ``"a device"``, ...),
     from its ``st_mode``."""
     if stat.S_ISDIR(mode):
         return "a folder"
@@ -46,7 +46,9 @@ def file_kind(mode: int) -> str:
         return "a device"
     if stat.S_ISSOCK(mode):
         return "a socket"
-    return "not a regular file"
+    if stat.S_ISREG(mode):
+        return "a file"
+    return "not a regular file"  # pragma: no cover - a door, a whiteout: not on Linux
 
 
 def regular_file(path: str | os.PathLike, field: str, fix: str) -> Path:
@@ -79,10 +81,11 @@ def _limit(folder: Path, name: str, default: int) -> int:
         return default
 
 
-def _existing_folder(path: Path) -> Path:
+def _existing_folder(path: Path, dest: Path) -> Path:
     """The deepest existing folder on the way to ``path`` (``path`` itself if it is a folder).
 
-    Raises :class:`NotADirectoryError` naming the file that stands where a folder must be.
+    Raises :class:`NotADirectoryError` naming the file that stands where a folder must be (on the way
+    to ``dest``).
     """
     for q in (path, *path.parents):
         try:
@@ -91,8 +94,8 @@ def _existing_folder(path: Path) -> Path:
             continue
         if stat.S_ISDIR(st.st_mode):
             return q
-        raise NotADirectoryError(errno.ENOTDIR, f"is {file_kind(st.st_mode)}, not a folder, so {str(path)!r} "
-                                 "cannot be made inside it", str(q))
+        raise NotADirectoryError(errno.ENOTDIR, f"is {file_kind(st.st_mode)}, not a folder, so {str(dest)!r} "
+                                 "cannot be made in it", str(q))
     return Path(".")  # pragma: no cover - the current folder exists
 
 
@@ -149,7 +152,7 @@ def check_output_file(path: str | os.PathLike, *, overwrite: bool = True) -> Pat
     """
     p = Path(path)
     _check_names(p)
-    folder = _existing_folder(p.parent)
+    folder = _existing_folder(p.parent, p)
     try:
         st = os.stat(p)
     except FileNotFoundError:
@@ -173,7 +176,7 @@ def check_output_dir(path: str | os.PathLike, *, ours_only: bool = True) -> Path
     """
     p = Path(path)
     _check_names(p)
-    folder = _existing_folder(p.parent)
+    folder = _existing_folder(p.parent, p)
     if p.exists():
         if ours_only:
             _reusable(p)

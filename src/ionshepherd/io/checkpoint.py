@@ -81,6 +81,9 @@ def read_checkpoint(path: str | Path, digest: str) -> CampaignState:
                             "the --checkpoint file (.npz) of an earlier run")
     damaged = ("a file written by --checkpoint; if it is damaged, start afresh without --resume "
                "(with a new --checkpoint file)")
+    with open(p, "rb") as fh:
+        if fh.read(len(_NPZ_MAGIC)) != _NPZ_MAGIC:
+            raise ScenarioError("--resume", f"{str(p)!r} is not a checkpoint (not an .npz file)", damaged)
     try:
         with np.load(p, allow_pickle=False) as d:
             data = {k: d[k] for k in d.files}
