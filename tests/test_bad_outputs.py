@@ -298,6 +298,8 @@ CASES = [
                                      "--plot", "{T}/f/plots", "--no-progress"], "{T}/f", prepare=_file("f")),
     Case("sweep-out-under-a-file", ["sweep", f"{IN}/sweep.toml", "--workers", "0", "--out", "{T}/f/store",
                                     "--no-progress"], "{T}/f", prepare=_file("f")),
+    Case("sweep-file-fifo", ["sweep", "{T}/fifo.toml", "--workers", "0", "--out", "{T}/new"], "{T}/fifo.toml",
+         prepare=_fifo("fifo.toml"), fifo=True),
     Case("sweep-plot-damaged-manifest", ["sweep-plot", "{T}/store"], "{T}/store/_sweep.json",
          prepare=_write("store/_sweep.json", b"\x00\x01 garbage"), store=True),
     Case("sweep-plot-bad-key-leaves-no-plots", ["sweep-plot", "{T}/store", "--x", "nope"], "nope", store=True),

@@ -66,6 +66,7 @@ def run(args: argparse.Namespace) -> int:
 
     from ..sweep import load_sweep, run_sweep
 
+    regular_file(args.sweep, "file", "the path of a sweep .toml file")  # a FIFO would block the read
     sweep = load_sweep(args.sweep)
     if args.batch_size is not None:
         if args.batch_size < 1:
