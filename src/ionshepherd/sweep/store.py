@@ -59,7 +59,11 @@ class SweepStore:
         for name in (self.MANIFEST, self.LEGACY_MANIFEST):
             m = self.path / name
             if m.exists():
-                return json.loads(m.read_text(encoding="utf-8"))
+                try:
+                    return json.loads(m.read_text(encoding="utf-8"))
+                except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+                    raise IonShepherdError(f"{m}: damaged sweep manifest ({exc}) (fix: restore it from the run that "
+                                           "wrote the store, or run the sweep again into a new --out)") from None
         return None
 
     def lock(self) -> StoreLock:
