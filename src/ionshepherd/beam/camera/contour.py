@@ -287,6 +287,8 @@ def extract_contour(
         The same for holes (8-connected pixels below the level inside a blob), which are filled;
         default: as ``min_blob_area_px``.
 
+    Notes
+    -----
     Speck removal works on the pixels (linear time): a removed blob's pixels are set just below the
     level and a filled hole's just above it, which leaves the sub-pixel contour of every kept blob
     unchanged (marching squares interpolates a kept edge between a kept pixel and its face
