@@ -31,6 +31,7 @@ plugins:
       include: ["notebooks/*.ipynb"]
       execute: false          # committed with their outputs; tests/docs/test_notebooks.py re-executes them
       include_source: true
+      cache: false            # no .cache/ folder in the work tree (the conversion takes about a second)
       ignore_h1_titles: false
   - mkdocstrings:
       default_handler: python
@@ -79,6 +80,11 @@ nav:
       - Architecture and equation index: architecture.md
   - Gallery:
       - gallery.md
+      - A tumbling upper stage: notebooks/upper_stage.ipynb
+      - An STL mesh with self-shadowing: notebooks/stl_mesh.ipynb
+      - A budget for your own mission: notebooks/budget.ipynb
+      - A whole de-orbit campaign: notebooks/campaign.ipynb
+      - A sweep and its map: notebooks/sweep.ipynb
   - API reference:
       - api/index.md
       - ionshepherd: api/public.md

@@ -5,12 +5,18 @@
     python3 tasks.py test [PYTEST ARGS...] # create .venv, install, check the layers, run the whole test suite
     python3 tasks.py wheelcheck            # build the wheel and run it from an empty folder
     python3 tasks.py bench [ARGS...]       # create .venv, install, run the benchmarks
+    python3 tasks.py docs [--execute]      # build the documentation site into out/site (strict mode)
     python3 tasks.py setup                 # only create .venv and install
     python3 tasks.py lock                  # rewrite requirements/lock.txt from the current .venv
 
 ``test`` runs ``lint-imports`` first (the layer contracts of ``pyproject.toml``: a broken one fails
 the run before any test), then pytest on two processes (pytest-xdist, ``-n 2``; a later ``-n N`` in
 the arguments wins).
+
+``docs`` runs ``mkdocs build --strict`` (``mkdocs.yml``): a broken link, a missing page or an API
+reference that does not resolve fails the build.  The gallery's notebooks (``docs/notebooks``) are
+rendered with the outputs stored in them; ``--execute`` first re-executes them in place (after a
+change to a notebook or to what it shows).  Other arguments are passed on to ``mkdocs build``.
 
 The environment is installed from ``requirements/lock.txt`` (exact pins, so a fresh machine resolves
 the same versions) and the package itself in editable mode without dependencies.  A stamp file
@@ -89,7 +95,7 @@ def main(argv: list[str]) -> int:
     if not argv or argv[0] in {"-h", "--help", "help"}:
         print(__doc__)
         return 0
-    if argv[0] not in {"reproduce", "test", "wheelcheck", "bench", "lock", "setup"}:
+    if argv[0] not in {"reproduce", "test", "wheelcheck", "bench", "lock", "setup", "docs"}:
         print(__doc__)
         print(f"unknown task {argv[0]!r}", file=sys.stderr)
         return 2
@@ -108,6 +114,8 @@ def main(argv: list[str]) -> int:
         return _run([_bin("python"), "-m", "pytest", "-n", "2", *rest])
     if task == "wheelcheck":
         return wheelcheck(rest)
+    if task == "docs":
+        return docs(rest)
     if task == "bench":
         return _run([_bin("python"), ROOT / "benchmarks" / "run.py", *rest])
     if task == "lock":
@@ -124,6 +132,36 @@ def main(argv: list[str]) -> int:
         print(f"wrote {LOCK} ({len(lines)} packages)")
         return 0
     return 1
+
+
+#: Re-executes notebooks in place with nbclient (one kernel each, cells in order); run by ``docs --execute``.
+_EXECUTE_NOTEBOOKS = """
+import sys, tempfile, time, nbformat
+from pathlib import Path
+from nbclient import NotebookClient
+for path in map(Path, sys.argv[1:]):
+    nb = nbformat.read(path, as_version=4)
+    start = time.perf_counter()
+    with tempfile.TemporaryDirectory() as cwd:
+        NotebookClient(nb, timeout=120, kernel_name="python3", resources={"metadata": {"path": cwd}}).execute()
+    tmp = path.with_suffix(".ipynb.tmp")
+    nbformat.write(nb, tmp)
+    tmp.replace(path)
+    print(f"executed {path.name} in {time.perf_counter() - start:.1f} s", flush=True)
+"""
+
+
+def docs(argv: list[str]) -> int:
+    """Build the documentation site into ``out/site`` (strict); ``--execute`` re-executes the notebooks first."""
+    py = _bin("python")
+    if "--execute" in argv:
+        argv = [a for a in argv if a != "--execute"]
+        notebooks = sorted((ROOT / "docs" / "notebooks").glob("*.ipynb"))
+        if _run([py, "-c", _EXECUTE_NOTEBOOKS, *notebooks]) != 0:
+            print("docs: a notebook failed (see above); the site was not built", file=sys.stderr)
+            return 1
+    env = {**os.environ, "NO_MKDOCS_2_WARNING": "1"}  # mkdocs-material's banner about its successor
+    return _run([py, "-m", "mkdocs", "build", "--strict", "--site-dir", ROOT / "out" / "site", *argv], env=env)
 
 
 #: What the wheel must contain besides the code (paths inside the wheel).
