@@ -141,9 +141,12 @@ from pathlib import Path
 from nbclient import NotebookClient
 for path in map(Path, sys.argv[1:]):
     nb = nbformat.read(path, as_version=4)
+    for cell in nb.cells:  # no timestamps: a re-run changes only what the cells show
+        cell.metadata.pop("execution", None)
     start = time.perf_counter()
     with tempfile.TemporaryDirectory() as cwd:
-        NotebookClient(nb, timeout=120, kernel_name="python3", resources={"metadata": {"path": cwd}}).execute()
+        NotebookClient(nb, timeout=120, kernel_name="python3", record_timing=False,
+                       resources={"metadata": {"path": cwd}}).execute()
     tmp = path.with_suffix(".ipynb.tmp")
     nbformat.write(nb, tmp)
     tmp.replace(path)
