@@ -22,8 +22,17 @@ pytest.importorskip("ipykernel")
 
 NOTEBOOKS = Path(__file__).resolve().parents[2] / "docs" / "notebooks"
 #: The issue's budget: each notebook small and fast, < 15 s on one core.  Measured 3-8 s alone; the
-#: test allows 60 s so that two helpers' suites sharing two cores do not fail it, and reports the time.
+#: test allows 60 s per cell and per notebook, so that suites sharing two cores with others do not fail it.
 TIMEOUT_S = 60
+
+
+#: stderr that a first run on a fresh machine prints once, not the notebook's doing
+_FIRST_RUN_NOISE = ("Matplotlib is building the font cache",)
+
+
+def _stderr(nb) -> list[str]:
+    return [o.text for c in nb.cells for o in c.get("outputs", [])
+            if o.get("name") == "stderr" and not o.text.strip().startswith(_FIRST_RUN_NOISE)]
 
 
 def _shape(nb) -> list:
@@ -35,6 +44,8 @@ def _shape(nb) -> list:
             continue
         kinds = []
         for o in cell.get("outputs", []):
+            if o.output_type == "stream" and o.name == "stderr" and o.text.strip().startswith(_FIRST_RUN_NOISE):
+                continue
             if o.output_type == "stream":
                 kinds.append(("stream", o.name))
             elif o.output_type in ("display_data", "execute_result"):
@@ -67,6 +78,6 @@ def test_notebook_runs_and_matches_its_stored_outputs(path: Path, tmp_path: Path
         f"{path.name}: the outputs it makes now differ in kind from the stored ones; "
         "re-execute it (python3 tasks.py docs --execute) and commit")
     # no warnings or errors on stderr: a reader would see them on the page
-    streams = [o.text for c in nb.cells for o in c.get("outputs", []) if o.get("name") == "stderr"]
+    streams = _stderr(nb)
     assert not streams, f"{path.name} writes to stderr: {streams[0][:300]}"
     assert list(tmp_path.iterdir()) == [], f"{path.name} wrote into its working folder"
