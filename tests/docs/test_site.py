@@ -34,7 +34,7 @@ def site(tmp_path_factory) -> Path:
 
 
 @pytest.mark.slow
-def test_api_reference_pages_exist_and_hold_the_public_names(site: Path):
+def test_strict_build_has_the_api_reference_the_gallery_and_the_pages(site: Path):
     for page in API_PAGES:
         path = site / "api" / ("index.html" if page == "index" else f"{page}/index.html")
         assert path.is_file(), f"no API page {page}"
@@ -48,9 +48,8 @@ def test_api_reference_pages_exist_and_hold_the_public_names(site: Path):
     assert 'id="ionshepherd.sweep.run_sweep"' in (site / "api" / "sweep" / "index.html").read_text(encoding="utf-8")
     assert 'id="ionshepherd.registry.run_scenario"' in (site / "api" / "registry" / "index.html").read_text(encoding="utf-8")
 
-
-@pytest.mark.slow
-def test_gallery_and_pages_are_rendered(site: Path):
+    # the gallery and the guide's pages are in the site too (one build: with pytest-xdist a module
+    # fixture would be built once per worker)
     for nb in sorted((ROOT / "docs" / "notebooks").glob("*.ipynb")):
         page = site / "notebooks" / nb.stem / "index.html"
         assert page.is_file(), f"notebook {nb.name} is not in the site"
