@@ -34,6 +34,7 @@ import numpy as np
 
 from ..errors import GeometryError, InputError
 from ..frames import check_rotation_matrix
+from . import targets as _targets
 from .targets import Target
 
 __all__ = ["Part", "MassProperties", "CompoundTarget", "OverlapDensityWarning", "compound", "frustum",
@@ -261,9 +262,8 @@ def frustum(length_m: float, diameter_start_m: float, diameter_end_m: float, seg
     for k, v in vals.items():
         if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
             raise InputError(k, f"got {v!r}", "a positive number in metres")
-    if int(segments) != segments or segments < 3:
-        raise InputError("segments", f"got {segments!r}", "an integer >= 3")
-    n = int(segments)
+        _targets._positive(k, v)  # within SIZE_RANGE_M
+    n = _targets._segments(segments)
     t = 2.0 * np.pi * np.arange(n) / n
     cs = np.stack([np.cos(t), np.sin(t)], axis=1)
     L = float(length_m)

@@ -154,6 +154,15 @@ class Target:
         return Target(self.vertices_m * factor, self.faces, self.name, self.closed, dict(self.meta))
 
 
+#: Range of a primitive's dimensions, m: beyond it the face areas (squares of the lengths) under- or
+#: overflow, or the target is no debris (1000 km).
+SIZE_RANGE_M = (1e-9, 1e6)
+#: Most segments of a cylinder or frustum (4 faces each): 2^24 segments are ~37 GB of force arrays.
+MAX_SEGMENTS = 2**24
+#: Most subdivisions of an icosphere (20 x 4^n faces: 10 gives 21 million faces).
+MAX_SUBDIVISIONS = 10
+
+
 def _positive(name: str, value: float) -> float:
     try:
         v = float(value)
@@ -161,7 +170,20 @@ def _positive(name: str, value: float) -> float:
         raise InputError(name, f"got {value!r}", "a positive number in metres") from None
     if not math.isfinite(v) or v <= 0:
         raise InputError(name, f"got {value!r}", "a positive number in metres")
+    lo, hi = SIZE_RANGE_M
+    if not lo <= v <= hi:
+        raise InputError(name, f"got {value!r} m", f"a size from {lo:g} m to {hi:g} m")
     return v
+
+
+def _segments(segments) -> int:
+    """An integer number of segments in [3, MAX_SEGMENTS]."""
+    if isinstance(segments, bool) or not isinstance(segments, (int, float, np.integer, np.floating)) or \
+            not math.isfinite(segments) or int(segments) != segments or segments < 3:
+        raise InputError("segments", f"got {segments!r}", "an integer >= 3")
+    if segments > MAX_SEGMENTS:
+        raise InputError("segments", f"got {segments!r}", f"at most {MAX_SEGMENTS:,} segments (256 is plenty)")
+    return int(segments)
 
 
 def cylinder(length_m: float, diameter_m: float, segments: int = 64, name: str = "cylinder") -> Target:
@@ -172,9 +194,7 @@ def cylinder(length_m: float, diameter_m: float, segments: int = 64, name: str =
     """
     L = _positive("length_m", length_m)
     D = _positive("diameter_m", diameter_m)
-    if int(segments) != segments or segments < 3:
-        raise InputError("segments", f"got {segments!r}", "an integer >= 3")
-    n = int(segments)
+    n = _segments(segments)
     t = 2.0 * np.pi * np.arange(n) / n
     ring = np.stack([np.cos(t), np.sin(t)], axis=1) * D / 2
     v = np.vstack([
@@ -210,6 +230,8 @@ def box(size_m, name: str = "box") -> Target:
 def sphere(diameter_m: float, subdivisions: int = 4, name: str = "sphere") -> Target:
     """A closed icosphere of the given diameter (vertices on the sphere) centred on the origin."""
     D = _positive("diameter_m", diameter_m)
+    if isinstance(subdivisions, bool) or int(subdivisions) != subdivisions or not 0 <= subdivisions <= MAX_SUBDIVISIONS:
+        raise InputError("subdivisions", f"got {subdivisions!r}", f"an integer from 0 to {MAX_SUBDIVISIONS}")
     import trimesh
 
     m = trimesh.creation.icosphere(subdivisions=int(subdivisions), radius=D / 2)

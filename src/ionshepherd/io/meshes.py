@@ -14,7 +14,10 @@ import numpy as np
 from ..beam.targets import Target
 from ..errors import GeometryError
 
-__all__ = ["load_mesh"]
+__all__ = ["load_mesh", "MESH_FORMATS"]
+
+#: File suffixes :func:`load_mesh` reads.
+MESH_FORMATS = ("stl", "obj", "ply")
 
 
 def load_mesh(path: str | os.PathLike, scale: float = 1.0, recenter: bool = False, allow_open: bool = False) -> Target:
@@ -44,14 +47,23 @@ def load_mesh(path: str | os.PathLike, scale: float = 1.0, recenter: bool = Fals
         raise GeometryError("target.file", f"{str(p)!r} not found", "the path of an STL, OBJ or PLY file")
     if p.is_dir():
         raise GeometryError("target.file", f"{str(p)!r} is a folder", "the path of an STL, OBJ or PLY file")
+    kind = p.suffix.lower().lstrip(".")
+    if kind not in MESH_FORMATS:
+        raise GeometryError("target.file", f"{str(p)!r} is not an STL, OBJ or PLY file (suffix {p.suffix!r})",
+                            "a mesh file named .stl, .obj or .ply")
     try:
         # unprocessed first: trimesh's processing silently drops NaN vertices, which must be an error
         raw = trimesh.load(str(p), force="mesh", process=False)
+    except ImportError:  # trimesh guesses a text encoding (charset_normalizer) for bytes it cannot parse
+        raise GeometryError("target.file", f"{str(p)!r} is not a readable {kind.upper()} file (neither a binary "
+                            f"{kind.upper()} nor text trimesh can parse)", "a valid STL, OBJ or PLY file") from None
     except Exception as exc:  # trimesh raises many types for corrupt files
-        raise GeometryError("target.file", f"cannot read {str(p)!r} as a mesh ({type(exc).__name__}: {exc})",
+        raise GeometryError("target.file", f"{str(p)!r} is not a readable {kind.upper()} file "
+                            f"({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else 'no detail'})",
                             "a valid STL, OBJ or PLY file") from None
     if not isinstance(raw, trimesh.Trimesh) or len(raw.faces) == 0:
-        raise GeometryError("target.file", f"{str(p)!r} contains no triangles", "a triangle mesh")
+        raise GeometryError("target.file", f"{str(p)!r} is not a readable {kind.upper()} file: it holds no triangles",
+                            "a triangle mesh in an STL, OBJ or PLY file")
     v = np.asarray(raw.vertices, dtype=float)
     if not np.all(np.isfinite(v)):
         bad = int(np.flatnonzero(~np.all(np.isfinite(v), axis=1))[0])

@@ -275,9 +275,50 @@ def sweep_from_dict(data: dict, source: str | None = None, *, base: dict | None 
     sw = Sweep(command=command, base=base, base_source=base_source, parameters=params, outputs=tuple(outs_raw),
                combine=combine, samples=samples, seed=seed, batch_size=batch, retries=retries, name=name,
                source=source)
-    if sw.n_cases > 2**40:
-        raise t.error(None, f"{sw.n_cases} cases", "fewer cases (coarser grids or fewer samples)")
+    _check_cases(t, sw, source)
     return sw
+
+
+def _check_cases(t, sw: "Sweep", source: str | None) -> None:
+    """The size budget of a sweep (:mod:`ionshepherd.io.sizes`): its case ids, batches and resumed set in
+    memory, its store on disk (reported); the largest factor of the case count is named."""
+    from ..io import sizes
+
+    columns = len(sw.parameters) + len(sw.outputs) + 5  # case_id, status, error, grid_index, replicate
+    est, store_bytes = sizes.sweep_estimate(float(sw.n_cases), columns)
+    if sizes.fits(est.bytes):
+        return
+    allowed = int(sizes.memory_limit_bytes() / sizes.BYTES_PER["sweep_case"])
+    store = f" (and a store of ~{sizes.format_bytes(store_bytes)})"
+    grid = [(len(p.values), i, p) for i, p in enumerate(sw.parameters) if not p.is_random]
+    est = sizes.Estimate(est.count, "cases" + store, est.bytes, est.seconds)
+    if sw.samples > 1 and (not grid or sw.samples >= max(g[0] for g in grid)):
+        sizes.check(t, "samples", est, f"at most {allowed:,} cases (samples x grid points)")
+    n, i, p = max(grid, key=lambda g: g[0])
+    pt = _section(sw.source, i)
+    kind = next((k for k in ("values", "linspace", "arange") if k in (pt.data if pt else {})), None)
+    sizes.check(pt if pt is not None else t, kind, est,
+                f"a coarser grid for {p.key!r} (at most {allowed:,} cases in all)")
+
+
+def _check_values(t, key: str, n: float) -> None:
+    """A grid of ``n`` values is at least ``n`` cases: refuse it before the values exist."""
+    from ..io import sizes
+
+    est, _ = sizes.sweep_estimate(n, 1)
+    allowed = int(sizes.memory_limit_bytes() / sizes.BYTES_PER["sweep_case"])
+    sizes.check(t, key, sizes.Estimate(n, "values (cases)", est.bytes), f"at most {allowed:,} values")
+
+
+def _section(source: str | None, i: int):
+    """The ``[[parameter]]`` table ``i`` of the sweep file (for the error's table name), or None."""
+    from ..io.scenario import Section
+
+    try:
+        data = tomllib.loads(Path(source).read_text(encoding="utf-8")) if source else None
+        return Section(data["parameter"][i], f"parameter[{i}]", source) if data else None
+    except (OSError, KeyError, IndexError, tomllib.TOMLDecodeError):
+        return None
 
 
 def _deep_update(dst: dict, src: dict) -> None:
@@ -368,12 +409,18 @@ def _parameter(t, command: str, base: dict) -> Parameter:
             if (not isinstance(a, list) or len(a) != 3 or not all(is_number(x) for x in a)
                     or not float(a[2]).is_integer() or a[2] < 1):
                 raise t.error("linspace", f"got {a!r}", "[start, stop, num] with num an integer >= 1")
+            _check_values(t, "linspace", float(a[2]))
             values = tuple(float(v) for v in np.linspace(float(a[0]), float(a[1]), int(a[2])))
         else:
             a = t.raw("arange")
             if not isinstance(a, list) or len(a) != 3 or not all(is_number(x) for x in a) or a[2] == 0:
                 raise t.error("arange", f"got {a!r}", "[start, stop, step] with step != 0 (stop excluded)")
-            n = int(math.ceil((a[1] - a[0]) / a[2] - 1e-12))
+            span = (a[1] - a[0]) / a[2]
+            if not math.isfinite(span):
+                raise t.error("arange", f"got {a!r}", "finite start, stop and step")
+            if span >= 1:
+                _check_values(t, "arange", span)
+            n = int(math.ceil(span - 1e-12))
             if n < 1:
                 raise t.error("arange", f"{a!r} is empty", "start, stop and a step that goes from start towards stop")
             if all(isinstance(x, int) for x in a):

@@ -74,6 +74,9 @@ from ..targets import Target
 
 __all__ = ["Camera", "misalignment_matrix", "sensor_to_plane", "z0_from_lidar"]
 
+#: Most pixels of a camera (N x M): 2^28 (16384^2) pixels are ~40 GB of rays and photo arrays.
+MAX_PIXELS = 2**28
+
 
 def _finite_positive(name: str, value) -> float:
     try:
@@ -130,6 +133,9 @@ class Camera:
         if len(px) != 2 or not all(isinstance(p, (int, np.integer)) and not isinstance(p, bool) and p >= 2 for p in px):
             raise InputError("camera.pixels", f"got {self.pixels!r}", "[N, M]: two integers >= 2 (columns, rows)")
         object.__setattr__(self, "pixels", (int(px[0]), int(px[1])))
+        if self.pixels[0] * self.pixels[1] > MAX_PIXELS:
+            raise InputError("camera.pixels", f"{self.pixels[0]} x {self.pixels[1]} = {self.pixels[0] * self.pixels[1]:,} "
+                             f"pixels", f"at most {MAX_PIXELS:,} pixels (a photo of 1024 x 1024 resolves the seed's targets)")
         object.__setattr__(self, "pixel_size_m", _finite_positive("camera.pixel_size_m", self.pixel_size_m))
         object.__setattr__(self, "focal_length_m", _finite_positive("camera.focal_length_m", self.focal_length_m))
         c = np.asarray(self.offset_m, dtype=float)

@@ -59,6 +59,10 @@ class GridElements:
     ring_radii_m: np.ndarray
 
 
+#: Most elements (rings x sectors) of a grid: 2^27 elements are ~34 GB of element arrays.
+MAX_ELEMENTS = 2**27
+
+
 def beam_grid(projection_distance_m: float, divergence_rad: float, rings: int, sectors: int,
               area_rule: str = "exact", center_rule: str = "nodes") -> GridElements:
     """Beam finite elements of seed 001 (eqs. 9-11); see the module docstring."""
@@ -70,6 +74,9 @@ def beam_grid(projection_distance_m: float, divergence_rad: float, rings: int, s
         raise InputError("force.area_rule", f"got {area_rule!r}", " or ".join(map(repr, AREA_RULES)))
     if center_rule not in CENTER_RULES:
         raise InputError("force.center_rule", f"got {center_rule!r}", " or ".join(map(repr, CENTER_RULES)))
+    if int(rings) * int(sectors) > MAX_ELEMENTS:
+        raise InputError("force.rings", f"rings x sectors = {int(rings)} x {int(sectors)} = {int(rings) * int(sectors):,} elements",
+                         f"at most {MAX_ELEMENTS:,} elements (seed 001 uses 100 x 360)")
     I, J = int(rings), int(sectors)
     f = projection_distance_m
     dphi1 = divergence_rad / I

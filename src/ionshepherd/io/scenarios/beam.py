@@ -20,6 +20,7 @@ from ...beam.projection import CONTOUR_KINDS, Pose
 from ...beam import targets as _targets
 from ...errors import InputError, ScenarioError
 from ...frames import KRYLOV_CONVENTIONS, check_rotation_matrix, krylov_matrices
+from .. import sizes
 from ..meshes import load_mesh
 from ..scenario import Scenario, Section
 from .tables import BEAM_KEYS, FORCE_KEYS, KNOWN_TABLES, PART_KEYS, POSE_KEYS, TARGET_KEYS
@@ -28,14 +29,32 @@ __all__ = ["ForceSettings", "plume_from_table", "target_from_table", "compound_f
            "force_settings_from_table", "read_force", "ForceCase"]
 
 
+def _field_key(section: Section, field: str | None, key: str | None) -> str | None:
+    """The key of ``section`` a library error's ``field`` names (``"force.rings"`` -> ``rings``,
+    ``"size_m[a]"`` -> ``size_m``, ``"beam.radius_m"`` -> ``radius_m``), else ``key``."""
+    if field:
+        name = field.rsplit(".", 1)[-1].split("[", 1)[0]
+        if name in section or name in _KNOWN_KEYS:
+            return name
+    return key
+
+
+_KNOWN_KEYS = frozenset(BEAM_KEYS + TARGET_KEYS + PART_KEYS + POSE_KEYS + FORCE_KEYS) - {"name", "shape"}
+
+
 def _wrap(section: Section, key: str, fn, *args, **kwargs):
-    """Call a library constructor and re-raise its InputError as a ScenarioError on ``key``."""
+    """Call a library constructor and re-raise its InputError as a ScenarioError on the key it names.
+
+    The error's ``field`` is mapped to the scenario's key (:func:`_field_key`): a cylinder's bad
+    diameter is ``diameter_m``, not the first key of the constructor; ``key`` is the fallback (an
+    error on the whole object, such as degenerate faces).
+    """
     try:
         return fn(*args, **kwargs)
     except ScenarioError:
         raise
     except InputError as exc:
-        raise section.error(key, exc.problem, exc.fix) from None
+        raise section.error(_field_key(section, exc.field, key), exc.problem, exc.fix) from None
 
 
 def plume_from_table(t: Section) -> tuple[Plume, float]:
@@ -88,25 +107,39 @@ def target_from_table(t: Section) -> _targets.Target:
         if key not in allowed:
             raise t.error(key, f"is not used by shape = {shape!r}", "only " + ", ".join(sorted(allowed)))
     if shape == "cylinder":
-        return _wrap(t, "length_m", _targets.cylinder, t.float("length_m", unit="m", positive=True),
-                     t.float("diameter_m", unit="m", positive=True), t.int("segments", 256, min=3), name=name)
+        L, D = t.float("length_m", unit="m", positive=True), t.float("diameter_m", unit="m", positive=True)
+        seg = t.int("segments", 256, min=3)
+        _check_segments(t, seg)
+        return _wrap(t, "diameter_m" if D < L else "length_m", _targets.cylinder, L, D, seg, name=name)
     if shape == "box":
         return _wrap(t, "size_m", _targets.box, t.array("size_m", shape=(3,), unit="m", positive=True), name=name)
     if shape == "sphere":
-        return _wrap(t, "diameter_m", _targets.sphere, t.float("diameter_m", unit="m", positive=True),
-                     t.int("subdivisions", 4, min=0, max=7), name=name)
+        D, sub = t.float("diameter_m", unit="m", positive=True), t.int("subdivisions", 4, min=0, max=7)
+        sizes.check(t, "subdivisions", sizes.faces_estimate(sizes.sphere_faces(sub)), "fewer subdivisions")
+        return _wrap(t, "diameter_m", _targets.sphere, D, sub, name=name)
     if shape == "plate":
         return _wrap(t, "size_m", _targets.plate, t.array("size_m", shape=(2,), unit="m", positive=True), name=name)
     if shape == "frustum":
         from ...beam.compound import frustum
 
-        return _wrap(t, "length_m", frustum, t.float("length_m", unit="m", positive=True),
-                     t.float("diameter_start_m", unit="m", positive=True),
-                     t.float("diameter_end_m", unit="m", positive=True), t.int("segments", 64, min=3),
-                     t.bool("closed", True), name=name)
+        L = t.float("length_m", unit="m", positive=True)
+        d0 = t.float("diameter_start_m", unit="m", positive=True)
+        d1 = t.float("diameter_end_m", unit="m", positive=True)
+        seg = t.int("segments", 64, min=3)
+        _check_segments(t, seg)
+        small = min((L, "length_m"), (d0, "diameter_start_m"), (d1, "diameter_end_m"))[1]
+        return _wrap(t, small, frustum, L, d0, d1, seg, t.bool("closed", True), name=name)
     path = t.path("file")
     return _wrap(t, "file", load_mesh, path, scale=t.float("scale", 1.0, positive=True),
                  recenter=t.bool("recenter", False), allow_open=t.bool("allow_open", False))
+
+
+def _check_segments(t: Section, segments: int) -> None:
+    """The size budget of a cylinder's or frustum's segments (the contour method's cost; ``read_force``
+    checks the surface method's, which grows with the square of the faces)."""
+    est = sizes.segments_estimate(segments)
+    allowed = int(sizes.memory_limit_bytes() / (4 * sizes.BYTES_PER["face"]))
+    sizes.check(t, "segments", est, f"segments <= {allowed:,} (256, the default, is finer than any photo)")
 
 
 def compound_from_table(t: Section, name: str):
@@ -220,13 +253,22 @@ class ForceSettings:
 
 
 def force_settings_from_table(t: Section) -> ForceSettings:
+    """``[force]`` -> ForceSettings; ``rings x sectors`` within the size budget even when ``method`` is not
+    ``"grid"`` (the command line's ``--method grid`` may choose it)."""
     t.check_unknown(FORCE_KEYS)
+    rings, sectors = t.int("rings", 100, min=1), t.int("sectors", 360, min=3)
+    est = sizes.grid_estimate(rings, sectors)
+    if not sizes.fits(est.bytes):
+        allowed = sizes.memory_limit_bytes() / sizes.BYTES_PER["grid_element"]
+        if sectors > 360 and sizes.fits(sizes.grid_estimate(rings, 360).bytes):
+            sizes.check(t, "sectors", est, f"sectors <= {int(allowed / rings):,} at rings = {rings}")
+        sizes.check(t, "rings", est, f"rings <= {max(int(allowed / sectors), 1):,} at sectors = {sectors}")
     return ForceSettings(
         method=t.str("method", "contour", choices=METHODS),
         contour=t.str("contour", "convex", choices=CONTOUR_KINDS),
         concave_ratio=t.float("concave_ratio", 0.3, min=0.0, max=1.0),
-        rings=t.int("rings", 100, min=1),
-        sectors=t.int("sectors", 360, min=3),
+        rings=rings,
+        sectors=sectors,
         node_rule=t.str("node_rule", "all", choices=NODE_RULES),
         area_rule=t.str("area_rule", "exact", choices=AREA_RULES),
         center_rule=t.str("center_rule", "nodes", choices=CENTER_RULES),
@@ -262,11 +304,42 @@ class ForceCase:
                 f"contour {self.settings.contour!r})")
 
 
+def _planned_faces(t: Section) -> int | None:
+    """The faces ``[target]`` will have, from its keys alone (None for a mesh or a compound)."""
+    shape = t.data.get("shape")
+    seg = t.data.get("segments", 256 if shape == "cylinder" else 64)
+    if shape in ("cylinder", "frustum") and isinstance(seg, int) and not isinstance(seg, bool):
+        return 4 * seg
+    sub = t.data.get("subdivisions", 4)
+    if shape == "sphere" and isinstance(sub, int) and not isinstance(sub, bool) and 0 <= sub <= 7:
+        return int(sizes.sphere_faces(sub))
+    return {"box": 12, "plate": 2}.get(shape)
+
+
+def _check_surface(target_t: Section, force_t: Section, faces: int | None) -> None:
+    """The surface method's size budget (quadratic in the faces), on the key that sets the faces."""
+    if faces is None:
+        return
+    est = sizes.faces_estimate(faces, "surface")
+    if sizes.fits(est.bytes):
+        return
+    for key in ("segments", "subdivisions"):
+        if key in target_t:
+            sizes.check(target_t, key, est, f"fewer {key} with [force] method = 'surface', or method = 'contour'")
+    sizes.check(force_t, "method", est, "method = 'contour' (the projection, linear in the faces), or a coarser target")
+
+
 def read_force(scenario: Scenario) -> ForceCase:
     """Read ``[beam]``, ``[target]``, ``[pose]`` and ``[force]`` from a scenario."""
     scenario.check_tables(KNOWN_TABLES)
     plume, f = plume_from_table(scenario.table("beam"))
-    target = target_from_table(scenario.table("target"))
+    force_t = scenario.table("force", required=False)
+    settings = force_settings_from_table(force_t)
+    target_t = scenario.table("target")
+    if settings.method == "surface":  # quadratic in the faces: check before the target is built
+        _check_surface(target_t, force_t, _planned_faces(target_t))
+    target = target_from_table(target_t)
+    if settings.method == "surface":
+        _check_surface(target_t, force_t, len(target.faces))
     pos, rot, batch = poses_from_table(scenario.table("pose"))
-    settings = force_settings_from_table(scenario.table("force", required=False))
     return ForceCase(plume, f, target, pos, rot, batch, settings, scenario.source)

@@ -14,9 +14,10 @@ import math
 import numpy as np
 
 from ...constants import EARTH_EQUATORIAL_RADIUS_M, EARTH_ROTATION_RATE_RAD_S, MU_EARTH_M3_S2, SECONDS_PER_DAY
-from ...errors import ScenarioError
+from ...errors import InputError, ScenarioError
 from ...mission.budget import AIR_VELOCITY_MODELS, INTEGRATION_METHODS, Body, BudgetCase, BudgetConstants
 from ...orbit.atmosphere import ConstantAtmosphere, ExponentialAtmosphere, MsisAtmosphere
+from .. import sizes
 from ..scenario import Scenario
 from .tables import TABLES
 
@@ -75,8 +76,46 @@ def _check_table_typos(sc: Scenario) -> None:
             raise ScenarioError(f"[{key}]", "unknown table", f"did you mean [{close[0]}]?", sc.source)
 
 
-def read_budget(sc: Scenario) -> BudgetCase:
+def _check_nodes(orbit, h0_km: float, h1_km: float, step_km: float) -> None:
+    """The size budget of the altitude grid (:mod:`ionshepherd.io.sizes`), before any node exists."""
+    est = sizes.budget_estimate(sizes.budget_nodes(h0_km, h1_km, step_km))
+    if sizes.fits(est.bytes):
+        return
+    allowed = sizes.memory_limit_bytes() / sizes.BYTES_PER["budget_node"] - 2.0
+    if step_km < 1.0 and sizes.fits(sizes.budget_estimate(sizes.budget_nodes(h0_km, h1_km, 1.0)).bytes):
+        sizes.check(orbit, "altitude_step_km", est, f"altitude_step_km >= {(h0_km - h1_km) / allowed:.3g} km")
+    sizes.check(orbit, "start_altitude_km", est,
+                f"a descent of at most {allowed * step_km:.3g} km (start_altitude_km - end_altitude_km) "
+                f"at altitude_step_km = {step_km:g}")
+
+
+def _check_compensation(sh, bc: BudgetCase) -> None:
+    """Refuse, naming ``[shepherd]``'s key, a budget whose compensation thruster is never needed or too weak.
+
+    :func:`~ionshepherd.mission.budget.compute_profile` raises this on ``compensation_max_thrust_N``
+    even when the file does not set it: the cause is then the main thrust (or the bodies' drag).
+    """
+    from ...mission.budget import compute_profile
+
+    try:
+        compute_profile(bc, [bc.start_altitude_m])
+    except InputError as exc:
+        if exc.field != "compensation_max_thrust_N":
+            raise sh.error(None, f"{exc.field}: {exc.problem}", exc.fix) from None
+        if bc.compensation_max_thrust_N is not None and "never positive" not in exc.problem:
+            raise sh.error("compensation_max_thrust_N", exc.problem, exc.fix) from None
+        raise sh.error("main_thrust_N", f"is {bc.main_thrust_N:g} N: the compensation force (main thrust minus "
+                       "the differential drag) is never positive on the descent, there is nothing to compensate",
+                       "a main thrust above the differential drag (check also the masses and areas of "
+                       "[shepherd] and [debris])") from None
+
+
+def read_budget(sc: Scenario, *, check_compensation: bool = True) -> BudgetCase:
     """Build a :class:`~ionshepherd.mission.budget.BudgetCase` from a scenario's tables.
+
+    ``check_compensation`` (the ``budget`` command's reader): refuse a descent on which the compensation
+    force is never positive (or above ``compensation_max_thrust_N``), naming ``[shepherd]``'s key; the
+    ``simulate`` and ``campaign`` readers, which may not need the compensation thruster, pass False.
 
     Raises
     ------
@@ -103,6 +142,7 @@ def read_budget(sc: Scenario) -> BudgetCase:
     if step > h0 - h1:
         raise orbit.error("altitude_step_km", f"{step:g} km is longer than the descent ({h0 - h1:g} km)",
                           "a step shorter than start_altitude_km - end_altitude_km")
+    _check_nodes(orbit, h0, h1, step)
     constants = BudgetConstants(
         earth_radius_m=orbit.float("earth_radius_km", EARTH_EQUATORIAL_RADIUS_M / 1e3, unit="km", positive=True) * 1e3,
         mu_m3_s2=orbit.float("mu_m3_s2", MU_EARTH_M3_S2, unit="m^3/s^2", positive=True),
@@ -126,7 +166,7 @@ def read_budget(sc: Scenario) -> BudgetCase:
                     t.float("drag_coefficient", nonnegative=True))
 
     tmax = sh.float("compensation_max_thrust_N", None, unit="N", positive=True)
-    return BudgetCase(
+    bc = BudgetCase(
         shepherd=body(sh),
         debris=body(de),
         main_thrust_N=sh.float("main_thrust_N", unit="N", nonnegative=True),
@@ -146,3 +186,6 @@ def read_budget(sc: Scenario) -> BudgetCase:
         integration=integration,
         altitude_step_m=step * 1e3,
     )
+    if check_compensation:
+        _check_compensation(sh, bc)
+    return bc

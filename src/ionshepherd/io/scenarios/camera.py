@@ -20,6 +20,7 @@ from ...beam.plume import Plume
 from ...beam.projection import Pose
 from ...beam import targets as _targets
 from ...errors import InputError
+from .. import sizes
 from ..scenario import Scenario, Section
 from .beam import ForceSettings, force_settings_from_table, plume_from_table, poses_from_table, target_from_table
 from .tables import CAMERA_KEYS, KNOWN_TABLES, RENDER_KEYS
@@ -66,6 +67,7 @@ def camera_from_table(t: Section) -> CameraSettings:
     if not (isinstance(px, list) and len(px) == 2 and all(isinstance(v, int) and not isinstance(v, bool) and v >= 2
                                                          for v in px)):
         raise t.error("pixels", f"got {px!r}", "[N, M]: the numbers of columns (along x) and rows (along y), integers >= 2")
+    sizes.check(t, "pixels", sizes.pixels_estimate(px[0], px[1]), "fewer pixels (1024 x 1024 resolves the seed's targets)")
     delta = t.float("pixel_size_m", unit="m", positive=True)
     fc = t.float("focal_length_m", unit="m", positive=True)
     offset = t.array("offset_m", np.zeros(3), shape=(3,), unit="m")
@@ -188,6 +190,16 @@ class RenderCase:
         return f"RenderCase({self.target.name!r}, camera {px[0]} x {px[1]} px, {self.render.bit_depth}-bit)"
 
 
+def _check_render(cam_t: Section, render_t: Section, pixels: tuple[int, int], supersample: int) -> None:
+    """The size budget of a synthetic photo: the pixels' rays and the edge band's supersampled rays."""
+    est = sizes.render_estimate(pixels[0], pixels[1], supersample)
+    if sizes.fits(est.bytes):
+        return
+    if supersample > 1 and sizes.fits(sizes.render_estimate(pixels[0], pixels[1], 1).bytes):
+        sizes.check(render_t, "supersample", est, "a smaller supersample (8, the default, or 4)")
+    sizes.check(cam_t, "pixels", est, "fewer pixels (1024 x 1024 resolves the seed's targets)")
+
+
 def read_render(scenario: Scenario) -> RenderCase:
     """Read ``[target]``, ``[pose]`` (one pose), ``[camera]`` and ``[render]``."""
     scenario.check_tables(KNOWN_TABLES)
@@ -197,8 +209,10 @@ def read_render(scenario: Scenario) -> RenderCase:
     if batch:
         raise pose_t.error("position_m", f"lists {len(pos)} poses; a photo shows one",
                            "a single position_m (and krylov_deg or rotation_matrix)")
-    cam = camera_from_table(scenario.table("camera"))
-    rs = render_settings_from_table(scenario.table("render", required=False))
+    cam_t, render_t = scenario.table("camera"), scenario.table("render", required=False)
+    cam = camera_from_table(cam_t)
+    rs = render_settings_from_table(render_t)
+    _check_render(cam_t, render_t, cam.camera.pixels, rs.options.get("supersample", 8))
     return RenderCase(target, Pose(pos[0], rot[0]), cam, rs, scenario.source)
 
 

@@ -19,6 +19,7 @@ from ...mission.campaign import IN_PLANE_CONTROLLERS, MODES, CampaignCase
 from ...beam.force.table import ForceTableSpec
 from ...mission.campaign import solid_inertia_kg_m2
 from ...orbit.ephemeris import julian_date
+from .. import sizes
 from ..scenario import Scenario
 from .beam import compound_from_table, plume_from_table, target_from_table
 from .budget import read_budget
@@ -51,8 +52,8 @@ def _budget_case(sc: Scenario):
     if isinstance(orbit, dict) and "descent_rate_km_per_day" not in orbit:
         data = dict(sc.data)
         data["orbit"] = {**orbit, "descent_rate_km_per_day": _PLACEHOLDER_RATE_KM_DAY}
-        return read_budget(Scenario(data, sc.source))
-    return read_budget(sc)
+        return read_budget(Scenario(data, sc.source), check_compensation=False)
+    return read_budget(sc, check_compensation=False)
 
 
 #: Largest relative difference between ``[debris] mass_kg`` and a compound target's mass.
@@ -86,6 +87,44 @@ def _debris_mass_from_compound(sc: Scenario, comp) -> Scenario:
             f"({100 * (given - m) / m:+.1f} %)",
             f"the parts' mass within {100 * MASS_TOLERANCE:g} % (or omit [debris] mass_kg to take it from the parts)")
     return sc
+
+
+#: CampaignCase's argument -> the (table, key) of the scenario that sets it, where the names differ.
+_CASE_KEYS = {
+    "main_thrust_N": ("shepherd", "main_thrust_N"),
+    "segment_s": ("campaign", "segment_days"),
+    "averaged_step_s": ("campaign", "averaged_step_days"),
+    "max_duration_s": ("campaign", "max_duration_days"),
+    "max_pointing_rad": ("campaign", "max_pointing_deg"),
+    "initial_attitude": ("campaign", "initial_krylov_deg"),
+    "initial_rate_rad_s": ("campaign", "initial_rate_deg_s"),
+    "inertia_kg_m2": ("campaign", "debris_inertia_kg_m2"),
+    "argument_of_perigee_rad": ("campaign", "argument_of_perigee_deg"),
+    "raan_rad": ("campaign", "raan_deg"),
+}
+
+
+def _scenario_key(field: str | None) -> tuple[str, str | None]:
+    """The (table, key) a library field names: ``main_thrust_N`` is ``[shepherd]``'s, ``segment_s`` is
+    ``[campaign] segment_days``; a key of ``[campaign]`` is itself; anything else names the table."""
+    if field in _CASE_KEYS:
+        return _CASE_KEYS[field]
+    if field in CAMPAIGN_KEYS:
+        return "campaign", field
+    return "campaign", None
+
+
+def _check_sizes(t, max_duration_s: float, segment_s: float, sample_s: float) -> None:
+    """The size budget of the history (one row a segment) and of a resolved segment's samples."""
+    est = sizes.campaign_estimate(max_duration_s, segment_s)
+    allowed = sizes.memory_limit_bytes() / sizes.BYTES_PER["history_row"]
+    if not sizes.fits(est.bytes):
+        if segment_s < 86400.0 and sizes.fits(sizes.campaign_estimate(max_duration_s, 86400.0).bytes):
+            sizes.check(t, "segment_days", est, f"segment_days >= {max_duration_s / allowed / 86400.0:.3g}")
+        sizes.check(t, "max_duration_days", est, f"max_duration_days <= {allowed * segment_s / 86400.0:.3g}")
+    est = sizes.resolved_samples_estimate(segment_s, sample_s)
+    allowed = sizes.memory_limit_bytes() / sizes.BYTES_PER["resolved_sample"]
+    sizes.check(t, "sample_s", est, f"sample_s >= {segment_s / allowed:.3g} s at segment_days = {segment_s / 86400:g}")
 
 
 def read_campaign(sc: Scenario) -> CampaignScenario:
@@ -148,6 +187,13 @@ def read_campaign(sc: Scenario) -> CampaignScenario:
         # compound and mesh targets may be non-convex: the convex hull would overstate the force
         default_contour = "silhouette" if shape in NONCONVEX_SHAPES else "convex"
         contour = t.str("force_contour", default_contour, choices=("convex", "concave", "silhouette"))
+        est = sizes.force_table_estimate(len(dists), step, len(target.vertices_m))
+        if not sizes.fits(est.bytes):
+            per = sizes.force_table_estimate(1, step, len(target.vertices_m)).bytes
+            if step < 5.0 and sizes.fits(sizes.force_table_estimate(len(dists), 5.0, len(target.vertices_m)).bytes):
+                sizes.check(t, "force_table_step_deg", est, "a coarser force_table_step_deg (5 deg is the default)")
+            sizes.check(t, "force_table_distances_m", est, f"at most {max(int(sizes.memory_limit_bytes() // per), 1)} "
+                        f"distances at force_table_step_deg = {step:g}, or fewer [target] segments")
         try:
             table = ForceTableSpec(target, plume, tuple(dists), step_deg=step, contour=contour)
         except ValueError as exc:
@@ -188,6 +234,9 @@ def read_campaign(sc: Scenario) -> CampaignScenario:
     if ecc >= 1:
         raise t.error("eccentricity", f"got {ecc!r}", "0 <= e < 1")
     perigee = (R + bc.start_altitude_m) * (1 - ecc) - R
+    if perigee < 100e3 and bc.start_altitude_m < 100e3:
+        raise sc.table("orbit").error("start_altitude_km", f"got {bc.start_altitude_m / 1e3:g} km: the initial "
+                                      "perigee would be below 100 km", "a start altitude above 100 km")
     if perigee < 100e3:
         raise t.error("eccentricity", f"the initial perigee is at {perigee / 1e3:.1f} km", "a perigee above 100 km")
     min_d = t.float("min_distance_m", 0.0, unit="m", nonnegative=True)
@@ -195,6 +244,9 @@ def read_campaign(sc: Scenario) -> CampaignScenario:
     if not (min_d < d < max_d):
         raise t.error("nominal_position_m", f"|L_n| = {d:g} m is outside [min_distance_m, max_distance_m] = "
                       f"[{min_d:g}, {max_d:g}] m", "a nominal distance between the limits")
+    seg_s = t.float("segment_days", 1.0, unit="days", positive=True, max=100.0) * 86400.0
+    dur_s = t.float("max_duration_days", 7305.0, unit="days", positive=True) * 86400.0
+    _check_sizes(t, dur_s, seg_s, t.float("sample_s", 120.0, unit="s", positive=True))
     try:
         case = CampaignCase(
             budget=bc,
@@ -229,8 +281,9 @@ def read_campaign(sc: Scenario) -> CampaignScenario:
         )
     except ScenarioError:
         raise
-    except ValueError as exc:  # InputError from the library: name its key
-        field = getattr(exc, "field", None)
-        raise t.error(field, getattr(exc, "problem", str(exc)), getattr(exc, "fix", None)) from None
+    except ValueError as exc:  # InputError from the library: name the key the file has
+        table, key = _scenario_key(getattr(exc, "field", None))
+        raise sc.table(table, required=False).error(key, getattr(exc, "problem", str(exc)),
+                                                    getattr(exc, "fix", None)) from None
     window_s = t.float("window_days", 1.0, unit="days", positive=True, max=100.0) * 86400.0
     return CampaignScenario(case, mode, [float(h) * 1e3 for h in windows], window_s, sc.source)

@@ -25,6 +25,7 @@ from ...orbit.kepler import ReferenceOrbit
 from ...orbit.relative import BallisticBody
 from ...orbit.pair import Controller, PairModel
 from ...orbit.simulate import SimulationSettings, check_linearisation
+from .. import sizes
 from ..scenario import Scenario
 from .beam import force_settings_from_table, plume_from_table, poses_from_table, target_from_table
 from .budget import read_budget
@@ -90,6 +91,23 @@ class SimulationCase:
         return out
 
 
+def _check_samples(t, periods: float, spp: int, period_s: float) -> None:
+    """The size budget of the samples and of the zero-order hold's segments (:mod:`ionshepherd.io.sizes`)."""
+    est = sizes.simulation_estimate(sizes.simulation_samples(periods, spp))
+    if not sizes.fits(est.bytes):
+        allowed = sizes.memory_limit_bytes() / sizes.BYTES_PER["simulation_sample"]
+        if spp > 400 and sizes.fits(sizes.simulation_estimate(sizes.simulation_samples(periods, 400)).bytes):
+            sizes.check(t, "samples_per_period", est, f"samples_per_period <= {int(allowed / periods)}")
+        sizes.check(t, "duration_periods", est, f"duration_periods <= {allowed / spp:.3g} at samples_per_period = {spp}")
+    if "update_interval_s" in t:
+        dt = t.float("update_interval_s", 0.0, unit="s", nonnegative=True)
+        if dt > 0:
+            seg = sizes.hold_segments_estimate(periods * period_s / dt)
+            allowed = sizes.memory_limit_bytes() / sizes.BYTES_PER["hold_segment"]
+            sizes.check(t, "update_interval_s", seg, f"update_interval_s >= {periods * period_s / allowed:.3g} s "
+                        "(or 0: no hold)")
+
+
 def read_simulation(sc: Scenario) -> SimulationCase:
     """Build the simulator inputs from a scenario (the budget tables plus [simulation]).
 
@@ -98,7 +116,7 @@ def read_simulation(sc: Scenario) -> SimulationCase:
     ScenarioError
         For a missing, unknown or bad key, naming the table and key.
     """
-    bc = read_budget(sc)
+    bc = read_budget(sc, check_compensation=False)
     t = sc.table("simulation")
     t.check_unknown(SIMULATION_KEYS)
     h = t.float("altitude_km", unit="km", positive=True) * 1e3
@@ -108,6 +126,10 @@ def read_simulation(sc: Scenario) -> SimulationCase:
     R = bc.constants.earth_radius_m
     a = R + h
     if a * (1 - ecc) - R <= 100e3:
+        if h <= 100e3:  # the altitude itself is below the perigee limit, whatever the eccentricity
+            raise t.error("altitude_km", f"got {h / 1e3:g} km: the perigee would be below 100 km",
+                          "an altitude above 100 km (the linearised model needs a reference orbit above the "
+                          "dense atmosphere)")
         raise t.error("eccentricity", f"the perigee is at {(a * (1 - ecc) - R) / 1e3:.1f} km", "a perigee above 100 km")
     orbit = ReferenceOrbit(a, ecc, bc.inclination_rad, math.radians(t.float("argument_of_perigee_deg", 0.0, unit="deg")),
                            bc.constants.mu_m3_s2)
@@ -116,7 +138,14 @@ def read_simulation(sc: Scenario) -> SimulationCase:
         area = t.float("shepherd_area_m2", unit="m^2", nonnegative=True)
         plates = max(0.0, min(area - bc.shepherd.area_m2, bc.compensator_area_m2))
     else:
-        area = float(budget.compute_profile(bc, [h]).shepherd_area_m2[0])
+        try:
+            area = float(budget.compute_profile(bc, [h]).shepherd_area_m2[0])
+        except InputError as exc:  # the compensator's deployment needs a compensation force somewhere
+            sh = sc.table("shepherd")
+            key = exc.field if exc.field in sh and "never positive" not in exc.problem else "main_thrust_N"
+            raise sh.error(key, f"{exc.problem} (with main_thrust_N = {bc.main_thrust_N:g} N), so the "
+                           "compensator's deployment k_ac is undefined",
+                           "a main thrust above the differential drag, or [simulation] shepherd_area_m2") from None
         plates = area - bc.shepherd.area_m2
     shepherd = BallisticBody(bc.shepherd.mass_kg, area, bc.shepherd.drag_coefficient)
     debris = BallisticBody(bc.debris.mass_kg, bc.debris.area_m2, bc.debris.drag_coefficient)
@@ -165,14 +194,17 @@ def read_simulation(sc: Scenario) -> SimulationCase:
                             name=name)
     box = t.array("box_half_size_m", None, shape=(3,), unit="m", positive=True)
     half = t.float("beam_half_angle_deg", None, unit="deg", positive=True, max=89.9)
+    periods = t.float("duration_periods", 10.0, unit="orbital periods", positive=True, max=1e5)
+    spp = t.int("samples_per_period", 400, min=8, max=100000)
+    _check_samples(t, periods, spp, orbit.period_s)
     settings = SimulationSettings(
-        duration_s=t.float("duration_periods", 10.0, unit="orbital periods", positive=True, max=1e5) * orbit.period_s,
+        duration_s=periods * orbit.period_s,
         initial_offset_m=t.array("initial_offset_m", np.zeros(3), shape=(3,), unit="m"),
         initial_velocity_m_s=t.array("initial_velocity_m_s", np.zeros(3), shape=(3,), unit="m/s"),
         initial_true_anomaly_rad=math.radians(t.float("initial_true_anomaly_deg", 0.0, unit="deg")),
         rtol=t.float("rtol", 1e-9, positive=True, max=1e-2),
         atol=t.float("atol", 1e-10, unit="m, m/s", positive=True),
-        samples_per_period=t.int("samples_per_period", 400, min=8, max=100000),
+        samples_per_period=spp,
         box_half_size_m=None if box is None else tuple(box),
         beam_half_angle_rad=None if half is None else math.radians(half),
     )
