@@ -123,17 +123,20 @@ def test_segments_estimate_is_honest():
     assert 0.5 * peak <= est <= 3 * peak, (peak, est)
 
 
-def test_render_estimate_bounds_a_small_photo(examples_dir):
-    """A 256 x 256 photo (supersample 8): the estimate is above the peak (the fixed part dominates)."""
+def test_render_estimate_is_honest(examples_dir):
+    """A 1024 x 1024 photo (supersample 8), after a warm-up render (so that imports and the ray
+    engine's first use do not count): the estimate within [1, 3] x the peak."""
     import tomllib
 
     from ionshepherd.registry import run_scenario
 
     d = tomllib.loads((examples_dir / "seed001_camera.toml").read_text())
-    d["camera"]["pixels"] = [256, 256]
+    d["camera"]["pixels"] = [64, 64]
+    run_scenario(d, "render")
+    d["camera"]["pixels"] = [1024, 1024]
     peak = _peak(lambda: run_scenario(d, "render"))
-    est = sizes.render_estimate(256, 256, 8).bytes
-    assert peak <= est <= 5 * peak, (peak, est)  # 5: at this size the fixed 60 MB dominates
+    est = sizes.render_estimate(1024, 1024, 8).bytes
+    assert peak <= est <= 3 * peak, (peak, est)
 
 
 # --- the Python API refuses absurd sizes itself (InputError naming the argument) -----------------
