@@ -491,3 +491,18 @@ def test_sigterm_in_a_subprocess_ends_with_143(tmp_path):
     text = err.decode()
     assert "Traceback" not in text and "terminated" in text and "checkpoint of segment" in text
     assert ck.exists()
+
+
+def test_running_out_of_memory_is_one_line(monkeypatch, capsys):
+    """A MemoryError past the size budget's estimates ends as one line with exit 2, not a traceback."""
+    import dataclasses
+
+    from ionshepherd import cli, registry
+
+    def boom(*a, **k):
+        raise MemoryError
+
+    monkeypatch.setitem(registry.COMMANDS, "budget", dataclasses.replace(registry.COMMANDS["budget"], run=boom))
+    code = cli.main(["budget", str(EX / "seed000_compensator.toml")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "ran out of memory" in err[0] and "IONSHEPHERD_MEMORY_LIMIT" in err[0]

@@ -176,6 +176,12 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(f"ionshepherd {args.command}: error: {error_line(exc)}", file=sys.stderr)
         return 2
+    except MemoryError:  # past the size budget's estimates (io/sizes.py): still one line
+        if debug:
+            raise
+        print(f"ionshepherd {args.command}: error: ran out of memory (fix: a smaller case, or a lower "
+              "IONSHEPHERD_MEMORY_LIMIT so that the size budget refuses it before it starts)", file=sys.stderr)
+        return 2
     except KeyboardInterrupt as exc:
         code = int(getattr(exc, "exit_code", 130))  # 143: SIGTERM, raised as a KeyboardInterrupt by the command
         print(f"ionshepherd {args.command}: {'terminated' if code == 143 else 'interrupted'}", file=sys.stderr)
