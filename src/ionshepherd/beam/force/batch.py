@@ -100,13 +100,9 @@ def _convex_contour_forces(target: Target, B: np.ndarray, R: np.ndarray, plume: 
     coords, idx = shapely.get_coordinates(hulls, return_index=True)
     same = idx[1:] == idx[:-1]
     Pe, Qe, owner = coords[:-1][same], coords[1:][same], idx[:-1][same]
-    Iz, Ix, Iy = _contour.edge_integrals(Pe, Qe, a, rc)
-    if rc is not None:
-        owner = np.repeat(owner, 3)
+    I = _contour.ring_integrals(Pe, Qe, owner, P, a, rc)
     # shapely's hull rings may be clockwise: orient by each hull's signed area
-    sgn2 = np.bincount(idx[:-1][same], weights=Pe[:, 0] * Qe[:, 1] - Qe[:, 0] * Pe[:, 1], minlength=P)
+    sgn2 = np.bincount(owner, weights=Pe[:, 0] * Qe[:, 1] - Qe[:, 0] * Pe[:, 1], minlength=P)
     sign = np.sign(sgn2)
-    Ix = np.bincount(owner, Ix, minlength=P) * sign
-    Iy = np.bincount(owner, Iy, minlength=P) * sign
-    Iz = np.bincount(owner, Iz, minlength=P) * sign
+    Ix, Iy, Iz = I[:, 0] * sign, I[:, 1] * sign, I[:, 2] * sign
     return k * np.stack([Ix / f, Iy / f, Iz], axis=1)

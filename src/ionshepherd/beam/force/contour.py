@@ -37,7 +37,7 @@ from scipy.special import erf, owens_t
 
 from ...errors import GeometryError
 
-__all__ = ["polygon_edges", "edge_integrals", "polygon_integrals"]
+__all__ = ["polygon_edges", "edge_integrals", "ring_integrals", "polygon_integrals", "SMALL_CONTOUR_EXPONENT"]
 
 _SQRT_PI = math.sqrt(math.pi)
 
@@ -71,6 +71,17 @@ def polygon_edges(geom) -> tuple[np.ndarray, np.ndarray]:
 
 def _fan(P, Q, a, with_radials):
     """Per-edge (Iz, Ix, Iy) of the signed fan triangle (axis, P, Q) (see the module docstring)."""
+    dtheta, tzs, ix, iy = _fan_parts(P, Q, a, with_radials)
+    return (dtheta + tzs) / (2.0 * a), ix, iy
+
+
+def _fan_parts(P, Q, a, with_radials):
+    """Per-edge ``(dtheta, 2a I_z - dtheta, I_x, I_y)`` of the signed fan triangle (axis, P, Q).
+
+    ``I_z`` of the fan triangle is ``(dtheta - sign(cross) 2 pi [T(h, s_Q/d) - T(h, s_P/d)]) / (2a)``;
+    the angle part is returned apart because its sum round a closed ring is known exactly (a multiple
+    of 2 pi), see :func:`ring_integrals`.
+    """
     px, py, qx, qy = P[:, 0], P[:, 1], Q[:, 0], Q[:, 1]
     dx, dy = qx - px, qy - py
     L = np.hypot(dx, dy)
@@ -87,7 +98,8 @@ def _fan(P, Q, a, with_radials):
     ds = np.where(fan_ok, d, 1.0)
     h = ds * math.sqrt(2.0 * a)
     tz = 2.0 * math.pi * (owens_t(h, sQ / ds) - owens_t(h, sP / ds))
-    iz = np.where(fan_ok, (dtheta - np.sign(cross) * tz) / (2.0 * a), 0.0)
+    dtheta = np.where(fan_ok, dtheta, 0.0)
+    tzs = np.where(fan_ok, -np.sign(cross) * tz, 0.0)
     # I_x, I_y: Green's theorem along the edge, E = int_0^1 exp(-a |P + tD|^2) dt
     e = np.exp(-a * d * d) * _SQRT_PI / (2.0 * sa * Ls) * _erf_diff(sa * sP, sa * sQ)
     e = np.where(ok, e, 0.0)
@@ -98,7 +110,7 @@ def _fan(P, Q, a, with_radials):
         rho_q = _rho(np.hypot(qx, qy), sa)
         ix = ix - (py * rho_p - qy * rho_q) / (2.0 * a)
         iy = iy + (px * rho_p - qx * rho_q) / (2.0 * a)
-    return iz, ix, iy
+    return dtheta, tzs, ix, iy
 
 
 def _erf_diff(x1, x2):
@@ -131,27 +143,11 @@ def _sector(P, Q, a, rc):
     return g * dtheta, hh * (sq - sp), hh * (cp - cq)
 
 
-def edge_integrals(P: np.ndarray, Q: np.ndarray, a: float, truncate_radius: float | None = None):
-    """Per-edge contributions ``(I_z, I_x, I_y)`` to the Gaussian moments of the polygon bounded by edges P->Q.
+def _split_at_circle(P, Q, rc):
+    """Each edge cut in three pieces ``A -> B`` at the circle of radius ``rc`` (some of zero length).
 
-    Parameters
-    ----------
-    P, Q : ndarray (E, 2)
-        Edge start and end points in the projection plane, m (exteriors counter-clockwise).
-    a : float
-        Gaussian rate of the plane density ``exp(-a r^2)``, m^-2.
-    truncate_radius : float, optional
-        Cut the integration at this radius about the axis (the divergence cone's trace), m.
-
-    Returns
-    -------
-    tuple of ndarray
-        For untruncated integration, (E,) arrays; for truncated, (3E,) arrays (each edge split in three
-        pieces at the circle).  Their sums are the polygon's moments.
+    Returns the pieces' ends (3E, 2) each, whether a piece lies inside the circle, and whether it has a length.
     """
-    if truncate_radius is None:
-        return _fan(P, Q, a, with_radials=False)
-    rc = float(truncate_radius)
     D = Q - P
     L2 = np.einsum("ij,ij->i", D, D)
     pd = np.einsum("ij,ij->i", P, D)
@@ -168,6 +164,32 @@ def edge_integrals(P: np.ndarray, Q: np.ndarray, a: float, truncate_radius: floa
     mid = 0.5 * (A + B)
     inside = np.einsum("ij,ij->i", mid, mid) <= rc * rc
     nonzero = np.any(A != B, axis=1)
+    return A, B, inside, nonzero
+
+
+def edge_integrals(P: np.ndarray, Q: np.ndarray, a: float, truncate_radius: float | None = None):
+    """Per-edge contributions ``(I_z, I_x, I_y)`` to the Gaussian moments of the polygon bounded by edges P->Q.
+
+    Parameters
+    ----------
+    P, Q : ndarray (E, 2)
+        Edge start and end points in the projection plane, m (exteriors counter-clockwise).
+    a : float
+        Gaussian rate of the plane density ``exp(-a r^2)``, m^-2.
+    truncate_radius : float, optional
+        Cut the integration at this radius about the axis (the divergence cone's trace), m.
+
+    Returns
+    -------
+    tuple of ndarray
+        For untruncated integration, (E,) arrays; for truncated, (3E,) arrays (each edge split in three
+        pieces at the circle).  Their sums are the polygon's moments.  For a whole polygon prefer
+        :func:`ring_integrals`, which sums them without the cancellation of a small far contour.
+    """
+    if truncate_radius is None:
+        return _fan(P, Q, a, with_radials=False)
+    rc = float(truncate_radius)
+    A, B, inside, nonzero = _split_at_circle(P, Q, rc)
     fz, fx, fy = _fan(A, B, a, with_radials=True)
     sz, sx, sy = _sector(np.where(nonzero[:, None], A, 1.0), np.where(nonzero[:, None], B, 1.0), a, rc)
     iz = np.where(nonzero, np.where(inside, fz, sz), 0.0)
@@ -176,8 +198,123 @@ def edge_integrals(P: np.ndarray, Q: np.ndarray, a: float, truncate_radius: floa
     return iz, ix, iy
 
 
+#: A contour is "small" when the Gaussian changes over it by less than this in its exponent,
+#: ``a L (2 rho + L)`` (``L`` its radius about its vertex mean, ``rho`` that point's distance from
+#: the axis): it is then integrated by Gauss quadrature on the fan from its own centre.
+SMALL_CONTOUR_EXPONENT = 0.5
+
+# Gauss-Legendre on [0, 1], 8 points: with the exponent's change below 0.5 over a fan triangle the
+# product rule's error is of the order of 0.5^16 / 16! ~ 1e-18 relative.
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
+_GL_X, _GL_W = 0.5 * (_GL_X + 1.0), 0.5 * _GL_W
+
+
+def _fan_quadrature(P, Q, C, a):
+    """Per-edge (Iz, Ix, Iy) of the signed triangle (C, P, Q), C (E, 2), by a collapsed Gauss product rule."""
+    D1, D2 = P - C, Q - C
+    cr = D1[:, 0] * D2[:, 1] - D1[:, 1] * D2[:, 0]
+    u, v = _GL_X, _GL_X
+    W = D1[:, None, :] * (1.0 - v)[None, :, None] + D2[:, None, :] * v[None, :, None]  # (E, nv, 2)
+    pts = C[:, None, None, :] + u[None, :, None, None] * W[:, None, :, :]  # (E, nu, nv, 2)
+    x, y = pts[..., 0], pts[..., 1]
+    g = np.exp(-a * (x * x + y * y)) * (_GL_W * u)[None, :, None] * _GL_W[None, None, :]
+    return cr * g.sum(axis=(1, 2)), cr * (g * x).sum(axis=(1, 2)), cr * (g * y).sum(axis=(1, 2))
+
+
+def ring_integrals(P: np.ndarray, Q: np.ndarray, owner: np.ndarray, count: int, a: float,
+                   truncate_radius: float | None = None) -> np.ndarray:
+    """``[I_x, I_y, I_z]`` (count, 3) of ``count`` polygons given by their edges, without cancellation.
+
+    Parameters
+    ----------
+    P, Q : ndarray (E, 2)
+        Edges, m; all rings of one polygon consistently oriented (its signed moments come out with the
+        sign of its orientation).
+    owner : ndarray (E,) of int
+        The polygon each edge belongs to, in ``[0, count)``.
+    count : int
+    a, truncate_radius
+        As in :func:`edge_integrals`.
+
+    Notes
+    -----
+    The edge-by-edge sums lose precision where the polygon is small beside the Gaussian and far from
+    or close to the axis (a target very far away: the fan triangles are long and thin and cancel, and
+    ``dtheta - 2 pi T`` cancels near the axis).  Two cures, both exact in exact arithmetic:
+
+    * a *small* contour (:data:`SMALL_CONTOUR_EXPONENT`; not cut by the truncation circle) is
+      integrated by Gauss quadrature on the fan triangles from its own vertex mean: for a convex
+      contour a sum of positive terms, which tends to ``exp(-a rho^2) x area``, the point-target limit;
+    * otherwise the angles ``dtheta`` of the axis fan are not summed: round a closed ring they add up
+      to ``2 pi w`` exactly (``w`` the winding number of the ring about the axis), and only the
+      Owen's T parts are summed.
+    """
+    P = np.asarray(P, dtype=float)
+    Q = np.asarray(Q, dtype=float)
+    owner = np.asarray(owner, dtype=np.intp)
+    out = np.zeros((count, 3))
+    if len(P) == 0:
+        return out
+    n_e = np.bincount(owner, minlength=count)
+    C = np.stack([np.bincount(owner, P[:, 0], minlength=count), np.bincount(owner, P[:, 1], minlength=count)],
+                 axis=1) / np.maximum(n_e, 1)[:, None]
+    L = np.zeros(count)
+    np.maximum.at(L, owner, np.hypot(P[:, 0] - C[owner, 0], P[:, 1] - C[owner, 1]))
+    expo = a * L * (2.0 * np.hypot(C[:, 0], C[:, 1]) + L)
+    small = (n_e > 0) & (expo <= SMALL_CONTOUR_EXPONENT)
+    if truncate_radius is not None:
+        rmax = np.zeros(count)
+        np.maximum.at(rmax, owner, np.hypot(P[:, 0], P[:, 1]))
+        small &= rmax <= float(truncate_radius)
+    es = small[owner]
+    if np.any(es):
+        iz, ix, iy = _fan_quadrature(P[es], Q[es], C[owner[es]], a)
+        o = owner[es]
+        out[:, 0] += np.bincount(o, ix, minlength=count)
+        out[:, 1] += np.bincount(o, iy, minlength=count)
+        out[:, 2] += np.bincount(o, iz, minlength=count)
+    eb = ~es
+    if not np.any(eb):
+        return out
+    Pb, Qb, o = P[eb], Q[eb], owner[eb]
+    def turns(theta, own):
+        """``sum theta`` by polygon, snapped to its multiple of 2 pi unless the axis is on the boundary."""
+        t = np.bincount(own, theta, minlength=count)
+        w = np.round(t / (2.0 * math.pi))
+        return np.where(np.abs(t - 2.0 * math.pi * w) < 1e-9, 2.0 * math.pi * w, t)
+
+    if truncate_radius is None:
+        dtheta, tzs, ix, iy = _fan_parts(Pb, Qb, a, with_radials=False)
+        iz = (turns(dtheta, o) + np.bincount(o, tzs, minlength=count)) / (2.0 * a)
+    else:
+        rc = float(truncate_radius)
+        A, B, inside, nonzero = _split_at_circle(Pb, Qb, rc)
+        o3 = np.repeat(o, 3)
+        fth, ftz, fx, fy = _fan_parts(A, B, a, with_radials=True)
+        Ao, Bo = np.where(nonzero[:, None], A, 1.0), np.where(nonzero[:, None], B, 1.0)
+        sz, sx, sy = _sector(Ao, Bo, a, rc)
+        sth = np.arctan2(Ao[:, 0] * Bo[:, 1] - Ao[:, 1] * Bo[:, 0], Ao[:, 0] * Bo[:, 0] + Ao[:, 1] * Bo[:, 1])
+        fan_piece, sec_piece = nonzero & inside, nonzero & ~inside
+        theta = np.where(fan_piece, fth, np.where(sec_piece, sth, 0.0))
+        theta_sum = turns(theta, o3)
+        n_fan = np.bincount(o3, fan_piece, minlength=count)
+        n_sec = np.bincount(o3, sec_piece, minlength=count)
+        mixed = np.bincount(o3, np.where(fan_piece, (fth + ftz) / (2.0 * a), np.where(sec_piece, sz, 0.0)),
+                            minlength=count)
+        only_fans = (theta_sum + np.bincount(o3, np.where(fan_piece, ftz, 0.0), minlength=count)) / (2.0 * a)
+        only_sectors = theta_sum * (-math.expm1(-a * rc * rc) / (2.0 * a))
+        iz = np.where(n_sec == 0, only_fans, np.where(n_fan == 0, only_sectors, mixed))
+        ix = np.where(fan_piece, fx, np.where(sec_piece, sx, 0.0))
+        iy = np.where(fan_piece, fy, np.where(sec_piece, sy, 0.0))
+        o = o3
+    has = np.bincount(o, minlength=count) > 0
+    out[:, 0] += np.where(has, np.bincount(o, ix, minlength=count), 0.0)
+    out[:, 1] += np.where(has, np.bincount(o, iy, minlength=count), 0.0)
+    out[:, 2] += np.where(np.bincount(owner[eb], minlength=count) > 0, iz, 0.0)
+    return out
+
+
 def polygon_integrals(geom, a: float, truncate_radius: float | None = None) -> np.ndarray:
     """``[I_x, I_y, I_z]`` of a Polygon/MultiPolygon (holes subtract), see the module docstring."""
     P, Q = polygon_edges(geom)
-    iz, ix, iy = edge_integrals(P, Q, a, truncate_radius)
-    return np.array([ix.sum(), iy.sum(), iz.sum()])
+    return ring_integrals(P, Q, np.zeros(len(P), dtype=np.intp), 1, a, truncate_radius)[0]
