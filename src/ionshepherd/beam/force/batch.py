@@ -7,13 +7,13 @@ from typing import Any
 import numpy as np
 import shapely
 
-from ...errors import InputError
+from ...errors import GeometryError, InputError
 from ..plume import Plume
 from ..projection import Pose
 from ..targets import Target
 from . import contour as _contour
 from .methods import beam_force
-from .projected import DEFAULT_PROJECTION_DISTANCE_M, check_conical, plane_scale
+from .projected import DEFAULT_PROJECTION_DISTANCE_M, check_conical, check_far_field, plane_scale
 from .result import BatchForceResult
 
 __all__ = ["beam_force_batch"]
@@ -51,10 +51,10 @@ def beam_force_batch(
     """
     if method == "contour":
         check_conical(plume, "contour")
-        unknown = [k for k in method_options if k != "truncate_at_divergence"]
+        unknown = [k for k in method_options if k not in ("truncate_at_divergence", "allow_near_field")]
         if unknown:
             raise InputError(f"force.{unknown[0]}", "is not an option of the 'contour' method",
-                             "its options: truncate_at_divergence")
+                             "its options: truncate_at_divergence, allow_near_field")
     B = np.asarray(positions_m, dtype=float).reshape(-1, 3)
     R = np.asarray(rotations, dtype=float).reshape(-1, 3, 3)
     if len(B) != len(R):
@@ -63,7 +63,8 @@ def beam_force_batch(
         raise InputError("poses", "contain NaN or infinity", "finite positions and rotations")
     f = float(projection_distance_m)
     if method == "contour" and contour == "convex":
-        F = _convex_contour_forces(target, B, R, plume, f, bool(method_options.get("truncate_at_divergence", False)))
+        F = _convex_contour_forces(target, B, R, plume, f, bool(method_options.get("truncate_at_divergence", False)),
+                                   bool(method_options.get("allow_near_field", False)))
         torque = np.cross(F, B)
     else:
         res = [beam_force(target, Pose(B[i], R[i]), plume, method=method, contour=contour, projection_distance_m=f,
@@ -73,7 +74,7 @@ def beam_force_batch(
             torque = np.cross(F, B)  # every elementary force acts along a ray through the apex
         else:
             torque = np.array([r.torque_Nm for r in res], dtype=float).reshape(-1, 3)
-    frac = F[:, 2] / plume.momentum_flux_N
+    frac = F[:, 2] / plume.momentum_flux_N  # the flux is a normal positive number (plane_scale)
     kind = contour
     if method != "contour":
         frac = np.array([r.intercepted_fraction for r in res], dtype=float)
@@ -83,7 +84,7 @@ def beam_force_batch(
 
 
 def _convex_contour_forces(target: Target, B: np.ndarray, R: np.ndarray, plume: Plume, f: float,
-                           truncate: bool) -> np.ndarray:
+                           truncate: bool, allow_near_field: bool = False) -> np.ndarray:
     """The contour method on the convex hull, vectorised over poses (seed 001, eqs. 8 and 12-14, exact)."""
     k, a = plane_scale(plume, f)
     rc = f * plume.tan_divergence if truncate else None
@@ -91,8 +92,14 @@ def _convex_contour_forces(target: Target, B: np.ndarray, R: np.ndarray, plume: 
     pts = np.einsum("pij,vj->pvi", R, target.vertices_m) + B[:, None, :]  # (P, V, 3)
     if np.any(pts[..., 2] <= 0):
         bad = int(np.flatnonzero(np.any(pts[..., 2] <= 0, axis=1))[0])
-        raise InputError("positions_m", f"pose {bad}: the target reaches behind the cone apex (z_T <= 0)",
-                         "place every target in front of the thruster")
+        zb = float(pts[bad, :, 2].min())
+        raise GeometryError("pose.position_m", f"pose {bad}: the target reaches behind the cone apex "
+                            f"(a point has z_T = {zb:.4g} m <= 0)", "place every target in front of the thruster")
+    zmin = pts[..., 2].min(axis=1)
+    near = np.flatnonzero(zmin < plume.far_field_start_m)
+    if len(near):
+        check_far_field(float(zmin[near[0]]), plume, allow_near_field, stacklevel=4,
+                        where=f"pose {int(near[0])} of {P}: " if P > 1 else "")
     xy = f * pts[..., :2] / pts[..., 2:3]
     V = xy.shape[1]
     lines = shapely.linestrings(xy.reshape(-1, 2), indices=np.repeat(np.arange(P), V))

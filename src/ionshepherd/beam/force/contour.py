@@ -221,6 +221,14 @@ def _fan_quadrature(P, Q, C, a):
     return cr * g.sum(axis=(1, 2)), cr * (g * x).sum(axis=(1, 2)), cr * (g * y).sum(axis=(1, 2))
 
 
+def _sum_by(owner, values, count):
+    """Sums of ``values`` by ``owner`` (count,): numpy's pairwise sum for one polygon, bincount for many."""
+    values = np.asarray(values, dtype=float)
+    if count == 1:
+        return np.array([values.sum()])
+    return np.bincount(owner, values, minlength=count)
+
+
 def ring_integrals(P: np.ndarray, Q: np.ndarray, owner: np.ndarray, count: int, a: float,
                    truncate_radius: float | None = None) -> np.ndarray:
     """``[I_x, I_y, I_z]`` (count, 3) of ``count`` polygons given by their edges, without cancellation.
@@ -256,7 +264,7 @@ def ring_integrals(P: np.ndarray, Q: np.ndarray, owner: np.ndarray, count: int, 
     if len(P) == 0:
         return out
     n_e = np.bincount(owner, minlength=count)
-    C = np.stack([np.bincount(owner, P[:, 0], minlength=count), np.bincount(owner, P[:, 1], minlength=count)],
+    C = np.stack([_sum_by(owner, P[:, 0], count), _sum_by(owner, P[:, 1], count)],
                  axis=1) / np.maximum(n_e, 1)[:, None]
     L = np.zeros(count)
     np.maximum.at(L, owner, np.hypot(P[:, 0] - C[owner, 0], P[:, 1] - C[owner, 1]))
@@ -270,22 +278,22 @@ def ring_integrals(P: np.ndarray, Q: np.ndarray, owner: np.ndarray, count: int, 
     if np.any(es):
         iz, ix, iy = _fan_quadrature(P[es], Q[es], C[owner[es]], a)
         o = owner[es]
-        out[:, 0] += np.bincount(o, ix, minlength=count)
-        out[:, 1] += np.bincount(o, iy, minlength=count)
-        out[:, 2] += np.bincount(o, iz, minlength=count)
+        out[:, 0] += _sum_by(o, ix, count)
+        out[:, 1] += _sum_by(o, iy, count)
+        out[:, 2] += _sum_by(o, iz, count)
     eb = ~es
     if not np.any(eb):
         return out
     Pb, Qb, o = P[eb], Q[eb], owner[eb]
     def turns(theta, own):
         """``sum theta`` by polygon, snapped to its multiple of 2 pi unless the axis is on the boundary."""
-        t = np.bincount(own, theta, minlength=count)
+        t = _sum_by(own, theta, count)
         w = np.round(t / (2.0 * math.pi))
         return np.where(np.abs(t - 2.0 * math.pi * w) < 1e-9, 2.0 * math.pi * w, t)
 
     if truncate_radius is None:
         dtheta, tzs, ix, iy = _fan_parts(Pb, Qb, a, with_radials=False)
-        iz = (turns(dtheta, o) + np.bincount(o, tzs, minlength=count)) / (2.0 * a)
+        iz = (turns(dtheta, o) + _sum_by(o, tzs, count)) / (2.0 * a)
     else:
         rc = float(truncate_radius)
         A, B, inside, nonzero = _split_at_circle(Pb, Qb, rc)
@@ -297,19 +305,18 @@ def ring_integrals(P: np.ndarray, Q: np.ndarray, owner: np.ndarray, count: int, 
         fan_piece, sec_piece = nonzero & inside, nonzero & ~inside
         theta = np.where(fan_piece, fth, np.where(sec_piece, sth, 0.0))
         theta_sum = turns(theta, o3)
-        n_fan = np.bincount(o3, fan_piece, minlength=count)
-        n_sec = np.bincount(o3, sec_piece, minlength=count)
-        mixed = np.bincount(o3, np.where(fan_piece, (fth + ftz) / (2.0 * a), np.where(sec_piece, sz, 0.0)),
-                            minlength=count)
-        only_fans = (theta_sum + np.bincount(o3, np.where(fan_piece, ftz, 0.0), minlength=count)) / (2.0 * a)
+        n_fan = _sum_by(o3, fan_piece, count)
+        n_sec = _sum_by(o3, sec_piece, count)
+        mixed = _sum_by(o3, np.where(fan_piece, (fth + ftz) / (2.0 * a), np.where(sec_piece, sz, 0.0)), count)
+        only_fans = (theta_sum + _sum_by(o3, np.where(fan_piece, ftz, 0.0), count)) / (2.0 * a)
         only_sectors = theta_sum * (-math.expm1(-a * rc * rc) / (2.0 * a))
         iz = np.where(n_sec == 0, only_fans, np.where(n_fan == 0, only_sectors, mixed))
         ix = np.where(fan_piece, fx, np.where(sec_piece, sx, 0.0))
         iy = np.where(fan_piece, fy, np.where(sec_piece, sy, 0.0))
         o = o3
     has = np.bincount(o, minlength=count) > 0
-    out[:, 0] += np.where(has, np.bincount(o, ix, minlength=count), 0.0)
-    out[:, 1] += np.where(has, np.bincount(o, iy, minlength=count), 0.0)
+    out[:, 0] += np.where(has, _sum_by(o, ix, count), 0.0)
+    out[:, 1] += np.where(has, _sum_by(o, iy, count), 0.0)
     out[:, 2] += np.where(np.bincount(owner[eb], minlength=count) > 0, iz, 0.0)
     return out
 

@@ -9,19 +9,22 @@ centre of mass ``B`` is exactly ``F x B`` (the thruster-frame torque ``sum (p - 
 from __future__ import annotations
 
 import math
+import sys
+import warnings
 from typing import Any
 
 import numpy as np
 
 from ...errors import InputError
 from ..plume import Plume
-from ..projection import CONTOUR_KINDS, Pose, target_contour
+from ..projection import CONTOUR_KINDS, Pose, target_contour, to_thruster_frame
 from ..targets import Target
 from . import contour as _contour
 from . import grid as _grid
-from .result import ForceResult
+from .result import ForceResult, check_finite, clip_share
 
-__all__ = ["force_from_contour", "contour_force", "grid_force", "PROJECTION_METHODS"]
+__all__ = ["force_from_contour", "contour_force", "grid_force", "PROJECTION_METHODS", "NearFieldWarning",
+           "check_far_field"]
 
 #: The methods :func:`force_from_contour` offers.
 PROJECTION_METHODS = ("grid", "contour")
@@ -39,10 +42,64 @@ def check_conical(plume: Plume, method: str) -> None:
             "model = 'conical' (the self-similar plume needs a 3-D surface integration)")
 
 
+class NearFieldWarning(UserWarning):
+    """A target reaches into the thruster's near field and ``allow_near_field=True`` let it through."""
+
+
+def check_far_field(z_min_m: float, plume: Plume, allow_near_field: bool = False, stacklevel: int = 3,
+                    where: str = "") -> None:
+    """Refuse a target whose nearest point is closer than the far region's start ``R0 / tan a0``.
+
+    The plume model (seed 001, eqs. 3-7) describes the far field only; in front of ``R0 / tan a0`` a
+    target would be credited with the whole beam (share 1) whatever its size.  ``allow_near_field``
+    turns the refusal into a :class:`NearFieldWarning`.  A point behind the apex (``z_T <= 0``) is
+    the projection's to refuse (a :class:`~ionshepherd.errors.GeometryError`).
+    """
+    z0 = plume.far_field_start_m
+    if not (0.0 < z_min_m < z0):
+        return
+    problem = (f"{where}the target reaches into the thruster's near field: its nearest point is at z_T = {z_min_m:.4g} m, "
+               f"the plume model holds from R0 / tan a0 = {z0:.4g} m on")
+    if not allow_near_field:
+        raise InputError("pose.position_m", problem,
+                         f"place the target at least {z0:.4g} m from the thruster along the beam, "
+                         "or allow_near_field=True to use the far-field model there anyway")
+    warnings.warn(problem + " (allowed by allow_near_field)", NearFieldWarning, stacklevel=stacklevel)
+
+
+#: Reference sizes of the plume's constants: the one farthest from its reference (in decades, weighted
+#: by its power in the thrust) is named when the thrust is not a representable number.
+_TYPICAL = (("radius_m", 0.1, 2), ("density_m3", 1e16, 1), ("velocity_m_s", 3e4, 2), ("ion_mass_kg", 2e-25, 1),
+            ("profile_C", 6.0, 1))
+
+
+def _extreme_constant(plume: Plume) -> str:
+    return max(_TYPICAL, key=lambda t: abs(t[2] * math.log10(getattr(plume, t[0]) / t[1])))[0]
+
+
 def plane_scale(plume: Plume, f: float) -> tuple[float, float]:
-    """``(m u0^2 N, a)`` of the plane density (seed 001, eqs. 12-13)."""
+    """``(m u0^2 N, a)`` of the plane density (seed 001, eqs. 12-13).
+
+    Raises
+    ------
+    InputError
+        On ``beam.<constant>`` when the beam's thrust ``2 pi m n0 u0^2 R0^2 / C`` under- or overflows
+        (``radius_m = 1e-300``: the share ``F_z / thrust`` would be 0/0), on
+        ``beam.projection_distance_m`` when the plane constants do.
+    """
+    flux = plume.momentum_flux_N
+    if not (math.isfinite(flux) and flux >= sys.float_info.min):
+        name = _extreme_constant(plume)
+        raise InputError(f"beam.{name}", f"{getattr(plume, name)!r} makes the beam's thrust 2 pi m n0 u0^2 R0^2 / C "
+                         f"= {flux!r} N, not a representable positive number",
+                         f"the plume's constants in SI units (beam.{name} in its unit)")
     N, a = plume.plane_constants(f)
-    return plume.ion_mass_kg * plume.velocity_m_s**2 * N, a
+    k = plume.ion_mass_kg * plume.velocity_m_s**2 * N
+    if not all(math.isfinite(v) and v >= sys.float_info.min for v in (k, a, k / a)):
+        raise InputError("beam.projection_distance_m", f"{f!r} m makes the plane density's constants "
+                         f"(m u0^2 N = {k!r} N/m^2, a = {a!r} m^-2) unrepresentable",
+                         "a projection distance near the target's size, e.g. 1 m")
+    return k, a
 
 
 def force_from_contour(
@@ -111,7 +168,8 @@ def force_from_contour(
     else:
         raise InputError("force.method", f"unknown method {method!r}",
                          "one of " + ", ".join(map(repr, PROJECTION_METHODS)))
-    frac = float(F[2] / plume.momentum_flux_N)
+    check_finite("pose.position_m", "a target and pose of ordinary sizes (in m)", force=F, torque=torque)
+    frac = clip_share(float(F[2] / plume.momentum_flux_N))
     if contour_kind is not None:
         diag["contour_kind"] = contour_kind
     return ForceResult(F, torque, frac, method, contour, f, diag, contour_kind, target_name, plume.model,
@@ -124,20 +182,25 @@ def cross3(a, b) -> np.ndarray:
 
 
 def projected_contour(target: Target, pose: Pose, plume: Plume, method: str, contour: str,
-                      projection_distance_m: float, concave_ratio: float):
+                      projection_distance_m: float, concave_ratio: float, allow_near_field: bool = False):
     """The target's contour on the plane ``z = f`` (after the checks every projection method makes)."""
     if contour not in CONTOUR_KINDS:
         raise InputError("force.contour", f"unknown contour {contour!r}", "one of " + ", ".join(map(repr, CONTOUR_KINDS)))
     check_conical(plume, method)
+    if isinstance(target, Target) and isinstance(pose, Pose):
+        check_far_field(float(np.min(to_thruster_frame(target.vertices_m, pose)[:, 2])), plume, allow_near_field,
+                        stacklevel=5)
     return target_contour(target, pose, projection_distance_m, contour, concave_ratio)
 
 
 def contour_force(target: Target, pose: Pose, plume: Plume, *, contour: str = "convex",
                   projection_distance_m: float = DEFAULT_PROJECTION_DISTANCE_M, concave_ratio: float = 0.3,
-                  truncate_at_divergence: bool = False) -> ForceResult:
+                  truncate_at_divergence: bool = False, allow_near_field: bool = False) -> ForceResult:
     """The ``"contour"`` method: the plane integral of eqs. 12-14 done exactly along the contour's edges
-    (:mod:`.contour`); ``truncate_at_divergence`` cuts the beam at its divergence cone."""
-    geom = projected_contour(target, pose, plume, "contour", contour, projection_distance_m, concave_ratio)
+    (:mod:`.contour`); ``truncate_at_divergence`` cuts the beam at its divergence cone;
+    ``allow_near_field`` lets a target reach in front of ``R0 / tan a0`` with a :class:`NearFieldWarning`."""
+    geom = projected_contour(target, pose, plume, "contour", contour, projection_distance_m, concave_ratio,
+                             allow_near_field)
     return force_from_contour(geom, plume, pose.position_m, projection_distance_m=projection_distance_m,
                               method="contour", truncate_at_divergence=truncate_at_divergence,
                               contour_kind=contour, target_name=target.name)
@@ -146,9 +209,11 @@ def contour_force(target: Target, pose: Pose, plume: Plume, *, contour: str = "c
 def grid_force(target: Target, pose: Pose, plume: Plume, *, contour: str = "convex",
                projection_distance_m: float = DEFAULT_PROJECTION_DISTANCE_M, concave_ratio: float = 0.3,
                rings: int = 100, sectors: int = 360, node_rule: str = "all", area_rule: str = "exact",
-               center_rule: str = "nodes") -> ForceResult:
-    """The ``"grid"`` method: seed 001's beam finite elements and point-in-polygon test (eqs. 9-14, :mod:`.grid`)."""
-    geom = projected_contour(target, pose, plume, "grid", contour, projection_distance_m, concave_ratio)
+               center_rule: str = "nodes", allow_near_field: bool = False) -> ForceResult:
+    """The ``"grid"`` method: seed 001's beam finite elements and point-in-polygon test (eqs. 9-14, :mod:`.grid`);
+    ``allow_near_field`` as in :func:`contour_force`."""
+    geom = projected_contour(target, pose, plume, "grid", contour, projection_distance_m, concave_ratio,
+                             allow_near_field)
     return force_from_contour(geom, plume, pose.position_m, projection_distance_m=projection_distance_m,
                               method="grid", rings=rings, sectors=sectors, node_rule=node_rule, area_rule=area_rule,
                               center_rule=center_rule, contour_kind=contour, target_name=target.name)

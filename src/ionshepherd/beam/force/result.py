@@ -10,7 +10,37 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["ForceResult", "BatchForceResult", "FORCE_KEYS", "BATCH_KEYS"]
+from ...errors import InputError
+
+__all__ = ["ForceResult", "BatchForceResult", "FORCE_KEYS", "BATCH_KEYS", "clip_share", "check_finite",
+           "SHARE_ROUNDOFF"]
+
+#: How far past 1 (or below 0) an intercepted share may come out by rounding alone, and be clipped.
+SHARE_ROUNDOFF = 1e-12
+
+
+def clip_share(share):
+    """The intercepted share with its round-off past 0 and 1 (within :data:`SHARE_ROUNDOFF`) clipped.
+
+    The conical plane integral of a contour is at most the whole beam's (``F_z <= m u0^2 N pi / a``),
+    so a share of ``1 + 2e-16`` is rounding; anything farther out is left for the caller to see.
+    """
+    s = np.asarray(share, dtype=float)
+    out = np.where((s > 1.0) & (s - 1.0 < SHARE_ROUNDOFF), 1.0, np.where((s < 0.0) & (s > -SHARE_ROUNDOFF), 0.0, s))
+    return float(out) if out.ndim == 0 else out
+
+
+def check_finite(field: str, fix: str, **values) -> None:
+    """Raise :class:`InputError` on ``field`` when one of ``values`` (arrays) holds NaN or infinity.
+
+    The result types never carry a number that is not one: JSON has none, and a NaN in a table is a
+    silently wrong row.  The caller names the input that caused it.
+    """
+    for name, v in values.items():
+        a = np.asarray(v, dtype=float)
+        if not np.all(np.isfinite(a)):
+            bad = a[~np.isfinite(a)].ravel()[0]
+            raise InputError(field, f"makes the {name} {bad!r}, not a finite number", fix)
 
 #: The keys of :meth:`ForceResult.as_dict`, in order.
 FORCE_KEYS = ("method", "contour", "target", "plume_model", "beam_momentum_flux_N", "force_N", "torque_Nm",
@@ -75,6 +105,11 @@ class ForceResult:
     plume_model: str | None = None
     beam_momentum_flux_N: float | None = None
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "intercepted_fraction", clip_share(self.intercepted_fraction))
+        check_finite("force", "a target and pose of ordinary sizes (in m) and a plume of ordinary constants",
+                     force=self.force_N, torque=self.torque_Nm, intercepted_share=self.intercepted_fraction)
+
     @property
     def momentum_transfer_efficiency(self) -> float | None:
         """``F_z`` over the beam's momentum flux (None when the flux is unknown)."""
@@ -132,6 +167,11 @@ class BatchForceResult:
     plume_model: str | None = None
     beam_momentum_flux_N: float | None = None
     projection_distance_m: float = 1.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "intercepted_fraction", np.atleast_1d(clip_share(self.intercepted_fraction)))
+        check_finite("force", "targets and poses of ordinary sizes (in m) and a plume of ordinary constants",
+                     force=self.force_N, torque=self.torque_Nm, intercepted_share=self.intercepted_fraction)
 
     def __len__(self) -> int:
         return len(self.force_N)
