@@ -170,7 +170,10 @@ def run_render(case) -> RenderRun:
     """The synthetic photo of the target at the pose as the camera sees it (seed 001, eqs. 15-17)."""
     from .beam.camera import render
 
-    return RenderRun(case, render(case.target, case.pose, case.camera.camera, **case.render.options))
+    try:
+        return RenderRun(case, render(case.target, case.pose, case.camera.camera, **case.render.options))
+    except InputError as exc:  # a target behind the thruster: [pose] position_m, as the force command says
+        raise as_scenario_error(exc, case.source) from None
 
 
 def run_camera(case, *, noise_seed: int | None = None) -> CameraRun:

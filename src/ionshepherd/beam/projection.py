@@ -25,7 +25,7 @@ from ..errors import GeometryError, InputError
 from ..frames import check_rotation_matrix, krylov_matrix
 from .targets import Target
 
-__all__ = ["Pose", "CONTOUR_KINDS", "to_thruster_frame", "central_projection", "project_target", "target_contour"]
+__all__ = ["Pose", "CONTOUR_KINDS", "to_thruster_frame", "central_projection", "check_in_front", "project_target", "target_contour"]
 
 #: Names of the contour constructions.
 CONTOUR_KINDS = ("convex", "concave", "silhouette")
@@ -97,7 +97,17 @@ def central_projection(points_m: np.ndarray, projection_distance_m: float) -> np
         target would reach behind the thruster.
     """
     p = np.asarray(points_m, dtype=float)
-    z = p[..., 2]
+    check_in_front(p)
+    return projection_distance_m * p[..., :2] / p[..., 2, None]
+
+
+def check_in_front(points_m: np.ndarray) -> None:
+    """Refuse thruster-frame points (..., 3) not in front of the cone apex (``z_T <= 0``) with a GeometryError.
+
+    The projection methods, the surface method and :func:`ionshepherd.beam.camera.render` share this
+    refusal: a target that reaches behind the thruster has no force (and no photo) in the model.
+    """
+    z = np.asarray(points_m, dtype=float)[..., 2]
     if np.any(~(z > 0)):
         zmin = float(np.nanmin(z)) if np.any(np.isfinite(z)) else float("nan")
         raise GeometryError(
@@ -105,7 +115,6 @@ def central_projection(points_m: np.ndarray, projection_distance_m: float) -> np
             f"the target reaches behind the cone apex (a point has z_T = {zmin:.4g} m <= 0)",
             "place the target in front of the thruster: its centre of mass farther along +z than its size",
         )
-    return projection_distance_m * p[..., :2] / z[..., None]
 
 
 def project_target(target: Target, pose: Pose, projection_distance_m: float) -> np.ndarray:

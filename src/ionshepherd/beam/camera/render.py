@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...errors import InputError
+from ..projection import check_in_front
 from ..rays import RayEngine
 from ..targets import Target
 from .model import Camera
@@ -80,7 +81,8 @@ def render(
     and Gaussian noise (``noise_sigma``, in grey levels of full scale 1, RNG seeded with ``seed``);
     the result is clipped to [0, 1].
 
-    This does not use :mod:`ionshepherd.beam.projection`: it is the independent check of it.
+    This does not use :mod:`ionshepherd.beam.projection` (it is the independent check of it) but for
+    its refusal of a target behind the thruster (:func:`~ionshepherd.beam.projection.check_in_front`).
 
     Parameters
     ----------
@@ -102,6 +104,12 @@ def render(
         Ray engine (:class:`~ionshepherd.beam.rays.RayEngine` with ``accelerated`` None, True, False):
         ``"auto"`` takes Embree (embreex) when it is installed and otherwise warns
         (:class:`~ionshepherd.beam.rays.AccelerationWarning`) and takes the pure engine.
+
+    Raises
+    ------
+    GeometryError
+        On ``pose.position_m`` when the target reaches behind the cone apex (``z_T <= 0``), as the
+        force methods do: the model has no beam there, and the photo would be blank.
     """
     from scipy import ndimage
 
@@ -126,6 +134,7 @@ def render(
 
     R = np.asarray(pose.rotation, dtype=float)
     V = np.asarray(target.vertices_m, dtype=float) @ R.T + np.asarray(pose.position_m, dtype=float)
+    check_in_front(V)  # what the force refuses, the photo does too (not a blank image)
     if not isinstance(engine, str) or engine not in RENDER_ENGINES:
         raise InputError("render.engine", f"got {engine!r}", "'auto', 'embree' or 'triangle'")
     try:
