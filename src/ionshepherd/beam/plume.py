@@ -146,12 +146,13 @@ class Plume:
         ``int m n u_z^2 dA = 2 pi m n0 u0^2 R0^2 / C`` through any plane ``z = const`` (eq. 3 and
         eq. 5: ``u_z`` is constant and ``int n dA`` does not depend on ``z``).
         """
-        return 2.0 * math.pi * self.ion_mass_kg * self.density_m3 * self.velocity_m_s**2 * self.radius_m**2 / self.profile_C
+        u0, r0 = self.velocity_m_s, self.radius_m  # products, not ** 2: an overflow gives inf, not OverflowError
+        return 2.0 * math.pi * self.ion_mass_kg * self.density_m3 * (u0 * u0) * (r0 * r0) / self.profile_C
 
     @property
     def mass_flow_kg_s(self) -> float:
         """Ion mass flow of the beam, ``2 pi m n0 u0 R0^2 / C``, kg/s."""
-        return 2.0 * math.pi * self.ion_mass_kg * self.density_m3 * self.velocity_m_s * self.radius_m**2 / self.profile_C
+        return 2.0 * math.pi * self.ion_mass_kg * self.density_m3 * self.velocity_m_s * (self.radius_m * self.radius_m) / self.profile_C
 
     # -- similarity function ----------------------------------------------------------------------
     def _k(self) -> float:
@@ -261,5 +262,9 @@ class Plume:
         ``a = C / (2 f^2 tan^2 a0)``, ``f`` the projection distance.
         """
         f = projection_distance_m
-        ft2 = (f * self.tan_divergence) ** 2
-        return self.density_m3 * self.radius_m**2 / ft2, self.profile_C / (2.0 * ft2)
+        ft = f * self.tan_divergence
+        ft2 = ft * ft  # (not ** 2, which raises OverflowError where the product gives inf for the caller to refuse)
+        with np.errstate(divide="ignore", over="ignore"):
+            N = np.float64(self.density_m3 * (self.radius_m * self.radius_m)) / np.float64(ft2)
+            a = np.float64(self.profile_C) / np.float64(2.0 * ft2)
+        return float(N), float(a)

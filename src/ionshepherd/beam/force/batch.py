@@ -109,7 +109,11 @@ def _convex_contour_forces(target: Target, B: np.ndarray, R: np.ndarray, plume: 
     Pe, Qe, owner = coords[:-1][same], coords[1:][same], idx[:-1][same]
     I = _contour.ring_integrals(Pe, Qe, owner, P, a, rc)
     # shapely's hull rings may be clockwise: orient by each hull's signed area
-    sgn2 = np.bincount(owner, weights=Pe[:, 0] * Qe[:, 1] - Qe[:, 0] * Pe[:, 1], minlength=P)
+    # (about each hull's vertex mean: about the axis the shoelace of a small far hull cancels to nothing)
+    n_e = np.maximum(np.bincount(owner, minlength=P), 1)
+    Cx, Cy = np.bincount(owner, Pe[:, 0], minlength=P) / n_e, np.bincount(owner, Pe[:, 1], minlength=P) / n_e
+    px, py, qx, qy = Pe[:, 0] - Cx[owner], Pe[:, 1] - Cy[owner], Qe[:, 0] - Cx[owner], Qe[:, 1] - Cy[owner]
+    sgn2 = np.bincount(owner, weights=px * qy - qx * py, minlength=P)
     sign = np.sign(sgn2)
     Ix, Iy, Iz = I[:, 0] * sign, I[:, 1] * sign, I[:, 2] * sign
     return k * np.stack([Ix / f, Iy / f, Iz], axis=1)

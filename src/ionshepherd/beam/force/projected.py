@@ -63,7 +63,7 @@ def check_far_field(z_min_m: float, plume: Plume, allow_near_field: bool = False
     if not allow_near_field:
         raise InputError("pose.position_m", problem,
                          f"place the target at least {z0:.4g} m from the thruster along the beam, "
-                         "or allow_near_field=True to use the far-field model there anyway")
+                         "or allow_near_field = true to use the far-field model there anyway")
     warnings.warn(problem + " (allowed by allow_near_field)", NearFieldWarning, stacklevel=stacklevel)
 
 
@@ -74,7 +74,7 @@ _TYPICAL = (("radius_m", 0.1, 2), ("density_m3", 1e16, 1), ("velocity_m_s", 3e4,
 
 
 def _extreme_constant(plume: Plume) -> str:
-    return max(_TYPICAL, key=lambda t: abs(t[2] * math.log10(getattr(plume, t[0]) / t[1])))[0]
+    return max(_TYPICAL, key=lambda t: abs(t[2] * (math.log10(getattr(plume, t[0])) - math.log10(t[1]))))[0]
 
 
 def plane_scale(plume: Plume, f: float) -> tuple[float, float]:
@@ -94,8 +94,9 @@ def plane_scale(plume: Plume, f: float) -> tuple[float, float]:
                          f"= {flux!r} N, not a representable positive number",
                          f"the plume's constants in SI units (beam.{name} in its unit)")
     N, a = plume.plane_constants(f)
-    k = plume.ion_mass_kg * plume.velocity_m_s**2 * N
-    if not all(math.isfinite(v) and v >= sys.float_info.min for v in (k, a, k / a)):
+    k = plume.ion_mass_kg * (plume.velocity_m_s * plume.velocity_m_s) * N
+    if not all(math.isfinite(v) and v >= sys.float_info.min for v in (k, a)) or not (
+            math.isfinite(k / a) and k / a >= sys.float_info.min):
         raise InputError("beam.projection_distance_m", f"{f!r} m makes the plane density's constants "
                          f"(m u0^2 N = {k!r} N/m^2, a = {a!r} m^-2) unrepresentable",
                          "a projection distance near the target's size, e.g. 1 m")
