@@ -60,7 +60,12 @@ def polygon_edges(geom) -> tuple[np.ndarray, np.ndarray]:
         raise GeometryError("contour", "has no area", "a polygon with at least three vertices")
     if not (np.all(np.isfinite(P)) and np.all(np.isfinite(Q))):
         raise GeometryError("contour", "has NaN or infinite vertices", "finite coordinates")
-    signed2 = np.bincount(owner, P[:, 0] * Q[:, 1] - Q[:, 0] * P[:, 1], minlength=len(rings))
+    # the shoelace about each ring's vertex mean: about the axis it cancels for a small far ring
+    n_v = np.maximum(np.bincount(owner, minlength=len(rings)), 1)
+    cx = np.bincount(owner, P[:, 0], minlength=len(rings)) / n_v
+    cy = np.bincount(owner, P[:, 1], minlength=len(rings)) / n_v
+    px, py, qx, qy = P[:, 0] - cx[owner], P[:, 1] - cy[owner], Q[:, 0] - cx[owner], Q[:, 1] - cy[owner]
+    signed2 = np.bincount(owner, px * qy - qx * py, minlength=len(rings))
     flip = (signed2 > 0) != is_ext  # exteriors must be counter-clockwise, holes clockwise
     if np.any(flip):
         f = flip[owner]
@@ -75,12 +80,18 @@ def _fan(P, Q, a, with_radials):
     return (dtheta + tzs) / (2.0 * a), ix, iy
 
 
-def _fan_parts(P, Q, a, with_radials):
+def _fan_parts(P, Q, a, with_radials, by_gauss=False):
     """Per-edge ``(dtheta, 2a I_z - dtheta, I_x, I_y)`` of the signed fan triangle (axis, P, Q).
 
     ``I_z`` of the fan triangle is ``(dtheta - sign(cross) 2 pi [T(h, s_Q/d) - T(h, s_P/d)]) / (2a)``;
     the angle part is returned apart because its sum round a closed ring is known exactly (a multiple
     of 2 pi), see :func:`ring_integrals`.
+
+    ``by_gauss``: on edges with ``a d^2 >= 1/2`` or both ends beyond ``|s| >= d``,
+    ``2 pi [T(h, t_Q) - T(h, t_P)] = int exp(-a r^2) dphi`` by Gauss-Legendre on pieces
+    (:func:`_angle_integral`) instead of scipy's Owen's T, whose differences there lose up to 7
+    digits (~1e-9 relative at ``h`` ~ 5: the error of a far tail's share, and its sign);
+    and ``E = int_0^1 exp(-a |P + tD|^2) dt`` on a short edge (where two erfc nearly cancel) too.
     """
     px, py, qx, qy = P[:, 0], P[:, 1], Q[:, 0], Q[:, 1]
     dx, dy = qx - px, qy - py
@@ -98,10 +109,28 @@ def _fan_parts(P, Q, a, with_radials):
     ds = np.where(fan_ok, d, 1.0)
     h = ds * math.sqrt(2.0 * a)
     tz = 2.0 * math.pi * (owens_t(h, sQ / ds) - owens_t(h, sP / ds))
-    dtheta = np.where(fan_ok, dtheta, 0.0)
-    tzs = np.where(fan_ok, -np.sign(cross) * tz, 0.0)
     # I_x, I_y: Green's theorem along the edge, E = int_0^1 exp(-a |P + tD|^2) dt
     e = np.exp(-a * d * d) * _SQRT_PI / (2.0 * sa * Ls) * _erf_diff(sa * sP, sa * sQ)
+    gmask = np.broadcast_to(np.asarray(by_gauss, dtype=bool), fan_ok.shape)
+    if np.any(gmask):
+        # where the Owen's T difference loses digits: large h, or both ends far out along the edge's
+        # line (|t| >= 1, both T near their common limit)
+        far = fan_ok & gmask & (
+            (a * d * d >= 0.5) | ((sP * sQ > 0) & (np.minimum(np.abs(sP), np.abs(sQ)) >= d)))
+        if np.any(far):
+            g, fits = _angle_integral(ds[far], sP[far], sQ[far], a)
+            tz = tz.copy()
+            idx = np.flatnonzero(far)[fits]
+            tz[idx] = g[fits]
+        rp2, rq2 = px * px + py * py, qx * qx + qy * qy
+        r2min = np.where((sP < 0) & (sQ > 0), d * d, np.minimum(rp2, rq2))
+        short = ok & gmask & (a * (np.maximum(rp2, rq2) - r2min) <= SMALL_CONTOUR_EXPONENT)
+        if np.any(short):  # E of a short edge: the erfc difference cancels
+            xt = px[:, None] + dx[:, None] * _GL_X[None, :]
+            yt = py[:, None] + dy[:, None] * _GL_X[None, :]
+            e = np.where(short, np.exp(-a * (xt * xt + yt * yt)) @ _GL_W, e)
+    dtheta = np.where(fan_ok, dtheta, 0.0)
+    tzs = np.where(fan_ok, -np.sign(cross) * tz, 0.0)
     e = np.where(ok, e, 0.0)
     ix = -dy * e / (2.0 * a)
     iy = dx * e / (2.0 * a)
@@ -111,6 +140,48 @@ def _fan_parts(P, Q, a, with_radials):
         ix = ix - (py * rho_p - qy * rho_q) / (2.0 * a)
         iy = iy + (px * rho_p - qx * rho_q) / (2.0 * a)
     return dtheta, tzs, ix, iy
+
+
+#: Exponent range beyond an edge's smallest ``a r^2`` that :func:`_angle_integral` still integrates
+#: (``exp(-60)`` ~ 1e-26 of the edge's largest integrand is left out).
+_ANGLE_RANGE = 60.0
+_MAX_PIECES = 512
+
+
+def _angle_integral(d, sP, sQ, a):
+    """``int exp(-a d^2 sec^2 phi) dphi = d int_{s_P}^{s_Q} exp(-a (d^2 + s^2)) / (d^2 + s^2) ds`` along an edge.
+
+    The part of the edge where ``a s^2`` is within :data:`_ANGLE_RANGE` of its least value is cut
+    into equal pieces no longer than half the distance of the poles ``s = +-i d`` of the Lorentzian
+    (``max(d, min |s|)``: they stay 4 half-widths away) and short enough that ``a s^2`` changes by at
+    most 1/2 on each; each piece by 16-point Gauss-Legendre (error ~ 8^-32 from the poles): every
+    term to ~1e-16 relative, in the far tail too.  Returns the integrals and whether the edge needed
+    at most :data:`_MAX_PIECES` pieces (where not, the value is not to be used).
+    """
+    if len(d) == 0:
+        return np.zeros(0), np.zeros(0, dtype=bool)
+    smin = np.where((sP < 0) & (sQ > 0), 0.0, np.minimum(np.abs(sP), np.abs(sQ)))
+    reach = np.sqrt(smin * smin + _ANGLE_RANGE / a)
+    lo = np.maximum(sP, -reach)
+    hi = np.maximum(np.minimum(sQ, reach), lo)
+    smax = np.maximum(np.abs(lo), np.abs(hi))
+    pole = np.maximum(d, np.where((lo < 0) & (hi > 0), 0.0, np.minimum(np.abs(lo), np.abs(hi))))
+    step = np.minimum(0.5 * pole, 0.25 / (a * np.maximum(smax, 1e-300)))
+    need = np.ceil((hi - lo) / step)
+    fits = need <= _MAX_PIECES
+    n = np.where(fits, np.maximum(need, 1), 1).astype(np.intp)
+    edge = np.repeat(np.arange(len(d)), n)
+    first = np.concatenate([[0], np.cumsum(n)[:-1]])
+    j = np.arange(len(edge)) - np.repeat(first, n)  # piece index within its edge
+    nn = n[edge]
+    lo_e, span = lo[edge], (hi - lo)[edge]
+    s0 = lo_e + span * (j / nn)
+    s1 = np.where(j == nn - 1, hi[edge], lo_e + span * ((j + 1) / nn))
+    de = d[edge]
+    st = s0[:, None] + (s1 - s0)[:, None] * _GL16_X[None, :]
+    r2 = (de * de)[:, None] + st * st
+    vals = (np.exp(-a * r2) / r2) @ _GL16_W * (s1 - s0) * de
+    return np.bincount(edge, vals, minlength=len(d)), fits
 
 
 def _erf_diff(x1, x2):
@@ -207,6 +278,8 @@ SMALL_CONTOUR_EXPONENT = 0.5
 # product rule's error is of the order of 0.5^16 / 16! ~ 1e-18 relative.
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
 _GL_X, _GL_W = 0.5 * (_GL_X + 1.0), 0.5 * _GL_W
+_GL16_X, _GL16_W = np.polynomial.legendre.leggauss(16)
+_GL16_X, _GL16_W = 0.5 * (_GL16_X + 1.0), 0.5 * _GL16_W
 
 
 def _fan_quadrature(P, Q, C, a):
@@ -291,14 +364,20 @@ def ring_integrals(P: np.ndarray, Q: np.ndarray, owner: np.ndarray, count: int, 
         w = np.round(t / (2.0 * math.pi))
         return np.where(np.abs(t - 2.0 * math.pi * w) < 1e-9, 2.0 * math.pi * w, t)
 
+    # Owen's T's own error matters where nothing else is large: a ring that does not wind round the
+    # axis (off the axis, its share is the small remainder of the T differences); one that winds
+    # round it keeps Owen's T (its 2 pi w dominates, and its numbers stay those of the seed's example)
+    winds = np.abs(_sum_by(o, np.arctan2(Pb[:, 0] * Qb[:, 1] - Pb[:, 1] * Qb[:, 0],
+                                          Pb[:, 0] * Qb[:, 0] + Pb[:, 1] * Qb[:, 1]), count)) > math.pi
+    gauss = ~winds[o]
     if truncate_radius is None:
-        dtheta, tzs, ix, iy = _fan_parts(Pb, Qb, a, with_radials=False)
+        dtheta, tzs, ix, iy = _fan_parts(Pb, Qb, a, with_radials=False, by_gauss=gauss)
         iz = (turns(dtheta, o) + _sum_by(o, tzs, count)) / (2.0 * a)
     else:
         rc = float(truncate_radius)
         A, B, inside, nonzero = _split_at_circle(Pb, Qb, rc)
         o3 = np.repeat(o, 3)
-        fth, ftz, fx, fy = _fan_parts(A, B, a, with_radials=True)
+        fth, ftz, fx, fy = _fan_parts(A, B, a, with_radials=True, by_gauss=np.repeat(gauss, 3))
         Ao, Bo = np.where(nonzero[:, None], A, 1.0), np.where(nonzero[:, None], B, 1.0)
         sz, sx, sy = _sector(Ao, Bo, a, rc)
         sth = np.arctan2(Ao[:, 0] * Bo[:, 1] - Ao[:, 1] * Bo[:, 0], Ao[:, 0] * Bo[:, 0] + Ao[:, 1] * Bo[:, 1])
