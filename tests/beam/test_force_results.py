@@ -61,8 +61,9 @@ def test_force_from_contour_takes_the_labels_from_its_arguments():
 
 def test_methods_is_a_registry_with_one_signature(monkeypatch):
     assert list(METHODS) == ["grid", "contour", "surface"] and " or ".join(METHODS) == "grid or contour or surface"
-    assert method_options("contour") == ("truncate_at_divergence",)
-    assert set(method_options("grid")) == {"rings", "sectors", "node_rule", "area_rule", "center_rule"}
+    assert method_options("contour") == ("truncate_at_divergence", "allow_near_field")
+    assert set(method_options("grid")) == {"rings", "sectors", "node_rule", "area_rule", "center_rule",
+                                           "allow_near_field"}
     calls = []
 
     def twice(target, pose, plume, *, contour, projection_distance_m, concave_ratio, scale=2.0):

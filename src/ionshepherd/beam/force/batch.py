@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 import shapely
 
-from ...errors import GeometryError, InputError
+from ...errors import InputError
 from ..plume import Plume
 from ..projection import Pose
 from ..targets import Target
@@ -93,7 +93,7 @@ def _convex_contour_forces(target: Target, B: np.ndarray, R: np.ndarray, plume: 
     if np.any(pts[..., 2] <= 0):
         bad = int(np.flatnonzero(np.any(pts[..., 2] <= 0, axis=1))[0])
         zb = float(pts[bad, :, 2].min())
-        raise GeometryError("pose.position_m", f"pose {bad}: the target reaches behind the cone apex "
+        raise InputError("pose.position_m", f"pose {bad}: the target reaches behind the cone apex "
                             f"(a point has z_T = {zb:.4g} m <= 0)", "place every target in front of the thruster")
     zmin = pts[..., 2].min(axis=1)
     near = np.flatnonzero(zmin < plume.far_field_start_m)

@@ -303,7 +303,7 @@ def _sum_by(owner, values, count):
 
 
 def ring_integrals(P: np.ndarray, Q: np.ndarray, owner: np.ndarray, count: int, a: float,
-                   truncate_radius: float | None = None) -> np.ndarray:
+                   truncate_radius: float | None = None, *, pairwise: bool = False) -> np.ndarray:
     """``[I_x, I_y, I_z]`` (count, 3) of ``count`` polygons given by their edges, without cancellation.
 
     Parameters
@@ -316,6 +316,9 @@ def ring_integrals(P: np.ndarray, Q: np.ndarray, owner: np.ndarray, count: int, 
     count : int
     a, truncate_radius
         As in :func:`edge_integrals`.
+    pairwise : bool
+        Sum one polygon's edges with numpy's pairwise sum (:func:`polygon_integrals`); otherwise by
+        ``bincount`` whatever ``count`` is, so that a batch's rows do not depend on the batch's size.
 
     Notes
     -----
@@ -330,6 +333,9 @@ def ring_integrals(P: np.ndarray, Q: np.ndarray, owner: np.ndarray, count: int, 
       to ``2 pi w`` exactly (``w`` the winding number of the ring about the axis), and only the
       Owen's T parts are summed.
     """
+    def sum_by(own, values, n):
+        return _sum_by(own, values, n) if pairwise else np.bincount(own, np.asarray(values, dtype=float), minlength=n)
+
     P = np.asarray(P, dtype=float)
     Q = np.asarray(Q, dtype=float)
     owner = np.asarray(owner, dtype=np.intp)
@@ -337,7 +343,7 @@ def ring_integrals(P: np.ndarray, Q: np.ndarray, owner: np.ndarray, count: int, 
     if len(P) == 0:
         return out
     n_e = np.bincount(owner, minlength=count)
-    C = np.stack([_sum_by(owner, P[:, 0], count), _sum_by(owner, P[:, 1], count)],
+    C = np.stack([sum_by(owner, P[:, 0], count), sum_by(owner, P[:, 1], count)],
                  axis=1) / np.maximum(n_e, 1)[:, None]
     L = np.zeros(count)
     np.maximum.at(L, owner, np.hypot(P[:, 0] - C[owner, 0], P[:, 1] - C[owner, 1]))
@@ -351,28 +357,28 @@ def ring_integrals(P: np.ndarray, Q: np.ndarray, owner: np.ndarray, count: int, 
     if np.any(es):
         iz, ix, iy = _fan_quadrature(P[es], Q[es], C[owner[es]], a)
         o = owner[es]
-        out[:, 0] += _sum_by(o, ix, count)
-        out[:, 1] += _sum_by(o, iy, count)
-        out[:, 2] += _sum_by(o, iz, count)
+        out[:, 0] += sum_by(o, ix, count)
+        out[:, 1] += sum_by(o, iy, count)
+        out[:, 2] += sum_by(o, iz, count)
     eb = ~es
     if not np.any(eb):
         return out
     Pb, Qb, o = P[eb], Q[eb], owner[eb]
     def turns(theta, own):
         """``sum theta`` by polygon, snapped to its multiple of 2 pi unless the axis is on the boundary."""
-        t = _sum_by(own, theta, count)
+        t = sum_by(own, theta, count)
         w = np.round(t / (2.0 * math.pi))
         return np.where(np.abs(t - 2.0 * math.pi * w) < 1e-9, 2.0 * math.pi * w, t)
 
     # Owen's T's own error matters where nothing else is large: a ring that does not wind round the
     # axis (off the axis, its share is the small remainder of the T differences); one that winds
     # round it keeps Owen's T (its 2 pi w dominates, and its numbers stay those of the seed's example)
-    winds = np.abs(_sum_by(o, np.arctan2(Pb[:, 0] * Qb[:, 1] - Pb[:, 1] * Qb[:, 0],
+    winds = np.abs(sum_by(o, np.arctan2(Pb[:, 0] * Qb[:, 1] - Pb[:, 1] * Qb[:, 0],
                                           Pb[:, 0] * Qb[:, 0] + Pb[:, 1] * Qb[:, 1]), count)) > math.pi
     gauss = ~winds[o]
     if truncate_radius is None:
         dtheta, tzs, ix, iy = _fan_parts(Pb, Qb, a, with_radials=False, by_gauss=gauss)
-        iz = (turns(dtheta, o) + _sum_by(o, tzs, count)) / (2.0 * a)
+        iz = (turns(dtheta, o) + sum_by(o, tzs, count)) / (2.0 * a)
     else:
         rc = float(truncate_radius)
         A, B, inside, nonzero = _split_at_circle(Pb, Qb, rc)
@@ -384,18 +390,18 @@ def ring_integrals(P: np.ndarray, Q: np.ndarray, owner: np.ndarray, count: int, 
         fan_piece, sec_piece = nonzero & inside, nonzero & ~inside
         theta = np.where(fan_piece, fth, np.where(sec_piece, sth, 0.0))
         theta_sum = turns(theta, o3)
-        n_fan = _sum_by(o3, fan_piece, count)
-        n_sec = _sum_by(o3, sec_piece, count)
-        mixed = _sum_by(o3, np.where(fan_piece, (fth + ftz) / (2.0 * a), np.where(sec_piece, sz, 0.0)), count)
-        only_fans = (theta_sum + _sum_by(o3, np.where(fan_piece, ftz, 0.0), count)) / (2.0 * a)
+        n_fan = sum_by(o3, fan_piece, count)
+        n_sec = sum_by(o3, sec_piece, count)
+        mixed = sum_by(o3, np.where(fan_piece, (fth + ftz) / (2.0 * a), np.where(sec_piece, sz, 0.0)), count)
+        only_fans = (theta_sum + sum_by(o3, np.where(fan_piece, ftz, 0.0), count)) / (2.0 * a)
         only_sectors = theta_sum * (-math.expm1(-a * rc * rc) / (2.0 * a))
         iz = np.where(n_sec == 0, only_fans, np.where(n_fan == 0, only_sectors, mixed))
         ix = np.where(fan_piece, fx, np.where(sec_piece, sx, 0.0))
         iy = np.where(fan_piece, fy, np.where(sec_piece, sy, 0.0))
         o = o3
     has = np.bincount(o, minlength=count) > 0
-    out[:, 0] += np.where(has, _sum_by(o, ix, count), 0.0)
-    out[:, 1] += np.where(has, _sum_by(o, iy, count), 0.0)
+    out[:, 0] += np.where(has, sum_by(o, ix, count), 0.0)
+    out[:, 1] += np.where(has, sum_by(o, iy, count), 0.0)
     out[:, 2] += np.where(np.bincount(owner[eb], minlength=count) > 0, iz, 0.0)
     return out
 
@@ -403,4 +409,4 @@ def ring_integrals(P: np.ndarray, Q: np.ndarray, owner: np.ndarray, count: int, 
 def polygon_integrals(geom, a: float, truncate_radius: float | None = None) -> np.ndarray:
     """``[I_x, I_y, I_z]`` of a Polygon/MultiPolygon (holes subtract), see the module docstring."""
     P, Q = polygon_edges(geom)
-    return ring_integrals(P, Q, np.zeros(len(P), dtype=np.intp), 1, a, truncate_radius)[0]
+    return ring_integrals(P, Q, np.zeros(len(P), dtype=np.intp), 1, a, truncate_radius, pairwise=True)[0]
