@@ -24,7 +24,10 @@ plane), as the seed's grid of beam elements is (eq. 9, ``phi_1 <= a0``): each ed
 it crosses the circle; inside pieces contribute their fan triangles, outside pieces the circular
 sector of radius ``R_c`` they subtend, also in closed form.
 
-Exact to rounding: 1e-13 relative against adaptive quadrature on the seed's example.
+Exact to rounding: 1e-13 relative against adaptive quadrature on the seed's example.  A small or far
+contour, where these edge sums cancel, is summed by :func:`ring_integrals` without cancellation
+(Gauss quadrature on its own fan, the axis fan's angles summed exactly, the far tail's Owen's T
+differences by piecewise Gauss-Legendre; docs/methods.md).
 """
 
 from __future__ import annotations
