@@ -111,10 +111,11 @@ def _fan_parts(P, Q, a, with_radials, by_gauss=False):
     fan_ok = ok & (d > 0)
     ds = np.where(fan_ok, d, 1.0)
     h = ds * math.sqrt(2.0 * a)
-    tz = 2.0 * math.pi * (owens_t(h, sQ / ds) - owens_t(h, sP / ds))
     # I_x, I_y: Green's theorem along the edge, E = int_0^1 exp(-a |P + tD|^2) dt
     e = np.exp(-a * d * d) * _SQRT_PI / (2.0 * sa * Ls) * _erf_diff(sa * sP, sa * sQ)
     gmask = np.broadcast_to(np.asarray(by_gauss, dtype=bool), fan_ok.shape)
+    by_t = np.ones(len(d), dtype=bool)
+    tz = np.zeros(len(d))
     if np.any(gmask):
         # where the Owen's T difference loses digits: large h, or both ends far out along the edge's
         # line (|t| >= 1, both T near their common limit)
@@ -122,9 +123,14 @@ def _fan_parts(P, Q, a, with_radials, by_gauss=False):
             (a * d * d >= 0.5) | ((sP * sQ > 0) & (np.minimum(np.abs(sP), np.abs(sQ)) >= d)))
         if np.any(far):
             g, fits = _angle_integral(ds[far], sP[far], sQ[far], a)
-            tz = tz.copy()
             idx = np.flatnonzero(far)[fits]
             tz[idx] = g[fits]
+            by_t[idx] = False
+    if np.all(by_t):
+        tz = 2.0 * math.pi * (owens_t(h, sQ / ds) - owens_t(h, sP / ds))
+    else:
+        tz[by_t] = 2.0 * math.pi * (owens_t(h[by_t], sQ[by_t] / ds[by_t]) - owens_t(h[by_t], sP[by_t] / ds[by_t]))
+    if np.any(gmask):
         rp2, rq2 = px * px + py * py, qx * qx + qy * qy
         r2min = np.where((sP < 0) & (sQ > 0), d * d, np.minimum(rp2, rq2))
         short = ok & gmask & (a * (np.maximum(rp2, rq2) - r2min) <= SMALL_CONTOUR_EXPONENT)
@@ -148,7 +154,7 @@ def _fan_parts(P, Q, a, with_radials, by_gauss=False):
 #: Exponent range beyond an edge's smallest ``a r^2`` that :func:`_angle_integral` still integrates
 #: (``exp(-60)`` ~ 1e-26 of the edge's largest integrand is left out).
 _ANGLE_RANGE = 60.0
-_MAX_PIECES = 512
+_MAX_PIECES = 16
 
 
 def _angle_integral(d, sP, sQ, a):
@@ -297,6 +303,18 @@ def _fan_quadrature(P, Q, C, a):
     return cr * g.sum(axis=(1, 2)), cr * (g * x).sum(axis=(1, 2)), cr * (g * y).sum(axis=(1, 2))
 
 
+def _max_by(owner, values, count):
+    """Largest of ``values`` (>= 0) by ``owner`` (count,), 0 where none (``np.maximum.at`` is slow)."""
+    out = np.zeros(count)
+    if len(values) == 0:
+        return out
+    order = np.argsort(owner, kind="stable")
+    o, v = owner[order], values[order]
+    starts = np.flatnonzero(np.r_[True, o[1:] != o[:-1]])
+    out[o[starts]] = np.maximum.reduceat(v, starts)
+    return out
+
+
 def _sum_by(owner, values, count):
     """Sums of ``values`` by ``owner`` (count,): numpy's pairwise sum for one polygon, bincount for many."""
     values = np.asarray(values, dtype=float)
@@ -348,13 +366,11 @@ def ring_integrals(P: np.ndarray, Q: np.ndarray, owner: np.ndarray, count: int, 
     n_e = np.bincount(owner, minlength=count)
     C = np.stack([sum_by(owner, P[:, 0], count), sum_by(owner, P[:, 1], count)],
                  axis=1) / np.maximum(n_e, 1)[:, None]
-    L = np.zeros(count)
-    np.maximum.at(L, owner, np.hypot(P[:, 0] - C[owner, 0], P[:, 1] - C[owner, 1]))
+    L = _max_by(owner, np.hypot(P[:, 0] - C[owner, 0], P[:, 1] - C[owner, 1]), count)
     expo = a * L * (2.0 * np.hypot(C[:, 0], C[:, 1]) + L)
     small = (n_e > 0) & (expo <= SMALL_CONTOUR_EXPONENT)
     if truncate_radius is not None:
-        rmax = np.zeros(count)
-        np.maximum.at(rmax, owner, np.hypot(P[:, 0], P[:, 1]))
+        rmax = _max_by(owner, np.hypot(P[:, 0], P[:, 1]), count)
         small &= rmax <= float(truncate_radius)
     es = small[owner]
     if np.any(es):
