@@ -24,7 +24,10 @@ plane), as the seed's grid of beam elements is (eq. 9, ``phi_1 <= a0``): each ed
 it crosses the circle; inside pieces contribute their fan triangles, outside pieces the circular
 sector of radius ``R_c`` they subtend, also in closed form.
 
-Exact to rounding: 1e-13 relative against adaptive quadrature on the seed's example.
+Exact to rounding: 1e-13 relative against adaptive quadrature on the seed's example.  A small or far
+contour, where these edge sums cancel, is summed by :func:`ring_integrals` without cancellation
+(Gauss quadrature on its own fan, the axis fan's angles summed exactly, the far tail's Owen's T
+differences by piecewise Gauss-Legendre; docs/methods.md).
 """
 
 from __future__ import annotations
@@ -37,7 +40,7 @@ from scipy.special import erf, owens_t
 
 from ...errors import GeometryError
 
-__all__ = ["polygon_edges", "edge_integrals", "polygon_integrals"]
+__all__ = ["polygon_edges", "edge_integrals", "ring_integrals", "polygon_integrals", "SMALL_CONTOUR_EXPONENT"]
 
 _SQRT_PI = math.sqrt(math.pi)
 
@@ -60,7 +63,12 @@ def polygon_edges(geom) -> tuple[np.ndarray, np.ndarray]:
         raise GeometryError("contour", "has no area", "a polygon with at least three vertices")
     if not (np.all(np.isfinite(P)) and np.all(np.isfinite(Q))):
         raise GeometryError("contour", "has NaN or infinite vertices", "finite coordinates")
-    signed2 = np.bincount(owner, P[:, 0] * Q[:, 1] - Q[:, 0] * P[:, 1], minlength=len(rings))
+    # the shoelace about each ring's vertex mean: about the axis it cancels for a small far ring
+    n_v = np.maximum(np.bincount(owner, minlength=len(rings)), 1)
+    cx = np.bincount(owner, P[:, 0], minlength=len(rings)) / n_v
+    cy = np.bincount(owner, P[:, 1], minlength=len(rings)) / n_v
+    px, py, qx, qy = P[:, 0] - cx[owner], P[:, 1] - cy[owner], Q[:, 0] - cx[owner], Q[:, 1] - cy[owner]
+    signed2 = np.bincount(owner, px * qy - qx * py, minlength=len(rings))
     flip = (signed2 > 0) != is_ext  # exteriors must be counter-clockwise, holes clockwise
     if np.any(flip):
         f = flip[owner]
@@ -71,6 +79,23 @@ def polygon_edges(geom) -> tuple[np.ndarray, np.ndarray]:
 
 def _fan(P, Q, a, with_radials):
     """Per-edge (Iz, Ix, Iy) of the signed fan triangle (axis, P, Q) (see the module docstring)."""
+    dtheta, tzs, ix, iy = _fan_parts(P, Q, a, with_radials)
+    return (dtheta + tzs) / (2.0 * a), ix, iy
+
+
+def _fan_parts(P, Q, a, with_radials, by_gauss=False):
+    """Per-edge ``(dtheta, 2a I_z - dtheta, I_x, I_y)`` of the signed fan triangle (axis, P, Q).
+
+    ``I_z`` of the fan triangle is ``(dtheta - sign(cross) 2 pi [T(h, s_Q/d) - T(h, s_P/d)]) / (2a)``;
+    the angle part is returned apart because its sum round a closed ring is known exactly (a multiple
+    of 2 pi), see :func:`ring_integrals`.
+
+    ``by_gauss``: on edges with ``a d^2 >= 1/2`` or both ends beyond ``|s| >= d``,
+    ``2 pi [T(h, t_Q) - T(h, t_P)] = int exp(-a r^2) dphi`` by Gauss-Legendre on pieces
+    (:func:`_angle_integral`) instead of scipy's Owen's T, whose differences there lose up to 7
+    digits (~1e-9 relative at ``h`` ~ 5: the error of a far tail's share, and its sign);
+    and ``E = int_0^1 exp(-a |P + tD|^2) dt`` on a short edge (where two erfc nearly cancel) too.
+    """
     px, py, qx, qy = P[:, 0], P[:, 1], Q[:, 0], Q[:, 1]
     dx, dy = qx - px, qy - py
     L = np.hypot(dx, dy)
@@ -86,10 +111,35 @@ def _fan(P, Q, a, with_radials):
     fan_ok = ok & (d > 0)
     ds = np.where(fan_ok, d, 1.0)
     h = ds * math.sqrt(2.0 * a)
-    tz = 2.0 * math.pi * (owens_t(h, sQ / ds) - owens_t(h, sP / ds))
-    iz = np.where(fan_ok, (dtheta - np.sign(cross) * tz) / (2.0 * a), 0.0)
     # I_x, I_y: Green's theorem along the edge, E = int_0^1 exp(-a |P + tD|^2) dt
     e = np.exp(-a * d * d) * _SQRT_PI / (2.0 * sa * Ls) * _erf_diff(sa * sP, sa * sQ)
+    gmask = np.broadcast_to(np.asarray(by_gauss, dtype=bool), fan_ok.shape)
+    by_t = np.ones(len(d), dtype=bool)
+    tz = np.zeros(len(d))
+    if np.any(gmask):
+        # where the Owen's T difference loses digits: large h, or both ends far out along the edge's
+        # line (|t| >= 1, both T near their common limit)
+        far = fan_ok & gmask & (
+            (a * d * d >= 0.5) | ((sP * sQ > 0) & (np.minimum(np.abs(sP), np.abs(sQ)) >= d)))
+        if np.any(far):
+            g, fits = _angle_integral(ds[far], sP[far], sQ[far], a)
+            idx = np.flatnonzero(far)[fits]
+            tz[idx] = g[fits]
+            by_t[idx] = False
+    if np.all(by_t):
+        tz = 2.0 * math.pi * (owens_t(h, sQ / ds) - owens_t(h, sP / ds))
+    else:
+        tz[by_t] = 2.0 * math.pi * (owens_t(h[by_t], sQ[by_t] / ds[by_t]) - owens_t(h[by_t], sP[by_t] / ds[by_t]))
+    if np.any(gmask):
+        rp2, rq2 = px * px + py * py, qx * qx + qy * qy
+        r2min = np.where((sP < 0) & (sQ > 0), d * d, np.minimum(rp2, rq2))
+        short = ok & gmask & (a * (np.maximum(rp2, rq2) - r2min) <= SMALL_CONTOUR_EXPONENT)
+        if np.any(short):  # E of a short edge: the erfc difference cancels
+            xt = px[:, None] + dx[:, None] * _GL_X[None, :]
+            yt = py[:, None] + dy[:, None] * _GL_X[None, :]
+            e = np.where(short, np.exp(-a * (xt * xt + yt * yt)) @ _GL_W, e)
+    dtheta = np.where(fan_ok, dtheta, 0.0)
+    tzs = np.where(fan_ok, -np.sign(cross) * tz, 0.0)
     e = np.where(ok, e, 0.0)
     ix = -dy * e / (2.0 * a)
     iy = dx * e / (2.0 * a)
@@ -98,7 +148,49 @@ def _fan(P, Q, a, with_radials):
         rho_q = _rho(np.hypot(qx, qy), sa)
         ix = ix - (py * rho_p - qy * rho_q) / (2.0 * a)
         iy = iy + (px * rho_p - qx * rho_q) / (2.0 * a)
-    return iz, ix, iy
+    return dtheta, tzs, ix, iy
+
+
+#: Exponent range beyond an edge's smallest ``a r^2`` that :func:`_angle_integral` still integrates
+#: (``exp(-60)`` ~ 1e-26 of the edge's largest integrand is left out).
+_ANGLE_RANGE = 60.0
+_MAX_PIECES = 16
+
+
+def _angle_integral(d, sP, sQ, a):
+    """``int exp(-a d^2 sec^2 phi) dphi = d int_{s_P}^{s_Q} exp(-a (d^2 + s^2)) / (d^2 + s^2) ds`` along an edge.
+
+    The part of the edge where ``a s^2`` is within :data:`_ANGLE_RANGE` of its least value is cut
+    into equal pieces no longer than half the distance of the poles ``s = +-i d`` of the Lorentzian
+    (``max(d, min |s|)``: they stay 4 half-widths away) and short enough that ``a s^2`` changes by at
+    most 1/2 on each; each piece by 16-point Gauss-Legendre (error ~ 8^-32 from the poles): every
+    term to ~1e-16 relative, in the far tail too.  Returns the integrals and whether the edge needed
+    at most :data:`_MAX_PIECES` pieces (where not, the value is not to be used).
+    """
+    if len(d) == 0:
+        return np.zeros(0), np.zeros(0, dtype=bool)
+    smin = np.where((sP < 0) & (sQ > 0), 0.0, np.minimum(np.abs(sP), np.abs(sQ)))
+    reach = np.sqrt(smin * smin + _ANGLE_RANGE / a)
+    lo = np.maximum(sP, -reach)
+    hi = np.maximum(np.minimum(sQ, reach), lo)
+    smax = np.maximum(np.abs(lo), np.abs(hi))
+    pole = np.maximum(d, np.where((lo < 0) & (hi > 0), 0.0, np.minimum(np.abs(lo), np.abs(hi))))
+    step = np.minimum(0.5 * pole, 0.25 / (a * np.maximum(smax, 1e-300)))
+    need = np.ceil((hi - lo) / step)
+    fits = need <= _MAX_PIECES
+    n = np.where(fits, np.maximum(need, 1), 1).astype(np.intp)
+    edge = np.repeat(np.arange(len(d)), n)
+    first = np.concatenate([[0], np.cumsum(n)[:-1]])
+    j = np.arange(len(edge)) - np.repeat(first, n)  # piece index within its edge
+    nn = n[edge]
+    lo_e, span = lo[edge], (hi - lo)[edge]
+    s0 = lo_e + span * (j / nn)
+    s1 = np.where(j == nn - 1, hi[edge], lo_e + span * ((j + 1) / nn))
+    de = d[edge]
+    st = s0[:, None] + (s1 - s0)[:, None] * _GL16_X[None, :]
+    r2 = (de * de)[:, None] + st * st
+    vals = (np.exp(-a * r2) / r2) @ _GL16_W * (s1 - s0) * de
+    return np.bincount(edge, vals, minlength=len(d)), fits
 
 
 def _erf_diff(x1, x2):
@@ -131,27 +223,11 @@ def _sector(P, Q, a, rc):
     return g * dtheta, hh * (sq - sp), hh * (cp - cq)
 
 
-def edge_integrals(P: np.ndarray, Q: np.ndarray, a: float, truncate_radius: float | None = None):
-    """Per-edge contributions ``(I_z, I_x, I_y)`` to the Gaussian moments of the polygon bounded by edges P->Q.
+def _split_at_circle(P, Q, rc):
+    """Each edge cut in three pieces ``A -> B`` at the circle of radius ``rc`` (some of zero length).
 
-    Parameters
-    ----------
-    P, Q : ndarray (E, 2)
-        Edge start and end points in the projection plane, m (exteriors counter-clockwise).
-    a : float
-        Gaussian rate of the plane density ``exp(-a r^2)``, m^-2.
-    truncate_radius : float, optional
-        Cut the integration at this radius about the axis (the divergence cone's trace), m.
-
-    Returns
-    -------
-    tuple of ndarray
-        For untruncated integration, (E,) arrays; for truncated, (3E,) arrays (each edge split in three
-        pieces at the circle).  Their sums are the polygon's moments.
+    Returns the pieces' ends (3E, 2) each, whether a piece lies inside the circle, and whether it has a length.
     """
-    if truncate_radius is None:
-        return _fan(P, Q, a, with_radials=False)
-    rc = float(truncate_radius)
     D = Q - P
     L2 = np.einsum("ij,ij->i", D, D)
     pd = np.einsum("ij,ij->i", P, D)
@@ -168,6 +244,32 @@ def edge_integrals(P: np.ndarray, Q: np.ndarray, a: float, truncate_radius: floa
     mid = 0.5 * (A + B)
     inside = np.einsum("ij,ij->i", mid, mid) <= rc * rc
     nonzero = np.any(A != B, axis=1)
+    return A, B, inside, nonzero
+
+
+def edge_integrals(P: np.ndarray, Q: np.ndarray, a: float, truncate_radius: float | None = None):
+    """Per-edge contributions ``(I_z, I_x, I_y)`` to the Gaussian moments of the polygon bounded by edges P->Q.
+
+    Parameters
+    ----------
+    P, Q : ndarray (E, 2)
+        Edge start and end points in the projection plane, m (exteriors counter-clockwise).
+    a : float
+        Gaussian rate of the plane density ``exp(-a r^2)``, m^-2.
+    truncate_radius : float, optional
+        Cut the integration at this radius about the axis (the divergence cone's trace), m.
+
+    Returns
+    -------
+    tuple of ndarray
+        For untruncated integration, (E,) arrays; for truncated, (3E,) arrays (each edge split in three
+        pieces at the circle).  Their sums are the polygon's moments.  For a whole polygon prefer
+        :func:`ring_integrals`, which sums them without the cancellation of a small far contour.
+    """
+    if truncate_radius is None:
+        return _fan(P, Q, a, with_radials=False)
+    rc = float(truncate_radius)
+    A, B, inside, nonzero = _split_at_circle(P, Q, rc)
     fz, fx, fy = _fan(A, B, a, with_radials=True)
     sz, sx, sy = _sector(np.where(nonzero[:, None], A, 1.0), np.where(nonzero[:, None], B, 1.0), a, rc)
     iz = np.where(nonzero, np.where(inside, fz, sz), 0.0)
@@ -176,8 +278,154 @@ def edge_integrals(P: np.ndarray, Q: np.ndarray, a: float, truncate_radius: floa
     return iz, ix, iy
 
 
+#: A contour is "small" when the Gaussian changes over it by less than this in its exponent,
+#: ``a L (2 rho + L)`` (``L`` its radius about its vertex mean, ``rho`` that point's distance from
+#: the axis): it is then integrated by Gauss quadrature on the fan from its own centre.
+SMALL_CONTOUR_EXPONENT = 0.5
+
+# Gauss-Legendre on [0, 1], 8 points: with the exponent's change below 0.5 over a fan triangle the
+# product rule's error is of the order of 0.5^16 / 16! ~ 1e-18 relative.
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
+_GL_X, _GL_W = 0.5 * (_GL_X + 1.0), 0.5 * _GL_W
+_GL16_X, _GL16_W = np.polynomial.legendre.leggauss(16)
+_GL16_X, _GL16_W = 0.5 * (_GL16_X + 1.0), 0.5 * _GL16_W
+
+
+def _fan_quadrature(P, Q, C, a):
+    """Per-edge (Iz, Ix, Iy) of the signed triangle (C, P, Q), C (E, 2), by a collapsed Gauss product rule."""
+    D1, D2 = P - C, Q - C
+    cr = D1[:, 0] * D2[:, 1] - D1[:, 1] * D2[:, 0]
+    u, v = _GL_X, _GL_X
+    W = D1[:, None, :] * (1.0 - v)[None, :, None] + D2[:, None, :] * v[None, :, None]  # (E, nv, 2)
+    pts = C[:, None, None, :] + u[None, :, None, None] * W[:, None, :, :]  # (E, nu, nv, 2)
+    x, y = pts[..., 0], pts[..., 1]
+    g = np.exp(-a * (x * x + y * y)) * (_GL_W * u)[None, :, None] * _GL_W[None, None, :]
+    return cr * g.sum(axis=(1, 2)), cr * (g * x).sum(axis=(1, 2)), cr * (g * y).sum(axis=(1, 2))
+
+
+def _max_by(owner, values, count):
+    """Largest of ``values`` (>= 0) by ``owner`` (count,), 0 where none (``np.maximum.at`` is slow)."""
+    out = np.zeros(count)
+    if len(values) == 0:
+        return out
+    order = np.argsort(owner, kind="stable")
+    o, v = owner[order], values[order]
+    starts = np.flatnonzero(np.r_[True, o[1:] != o[:-1]])
+    out[o[starts]] = np.maximum.reduceat(v, starts)
+    return out
+
+
+def _sum_by(owner, values, count):
+    """Sums of ``values`` by ``owner`` (count,): numpy's pairwise sum for one polygon, bincount for many."""
+    values = np.asarray(values, dtype=float)
+    if count == 1:
+        return np.array([values.sum()])
+    return np.bincount(owner, values, minlength=count)
+
+
+def ring_integrals(P: np.ndarray, Q: np.ndarray, owner: np.ndarray, count: int, a: float,
+                   truncate_radius: float | None = None, *, pairwise: bool = False) -> np.ndarray:
+    """``[I_x, I_y, I_z]`` (count, 3) of ``count`` polygons given by their edges, without cancellation.
+
+    Parameters
+    ----------
+    P, Q : ndarray (E, 2)
+        Edges, m; all rings of one polygon consistently oriented (its signed moments come out with the
+        sign of its orientation).
+    owner : ndarray (E,) of int
+        The polygon each edge belongs to, in ``[0, count)``.
+    count : int
+    a, truncate_radius
+        As in :func:`edge_integrals`.
+    pairwise : bool
+        Sum one polygon's edges with numpy's pairwise sum (:func:`polygon_integrals`); otherwise by
+        ``bincount`` whatever ``count`` is, so that a batch's rows do not depend on the batch's size.
+
+    Notes
+    -----
+    The edge-by-edge sums lose precision where the polygon is small beside the Gaussian and far from
+    or close to the axis (a target very far away: the fan triangles are long and thin and cancel, and
+    ``dtheta - 2 pi T`` cancels near the axis).  Two cures, both exact in exact arithmetic:
+
+    * a *small* contour (:data:`SMALL_CONTOUR_EXPONENT`; not cut by the truncation circle) is
+      integrated by Gauss quadrature on the fan triangles from its own vertex mean: for a convex
+      contour a sum of positive terms, which tends to ``exp(-a rho^2) x area``, the point-target limit;
+    * otherwise the angles ``dtheta`` of the axis fan are not summed: round a closed ring they add up
+      to ``2 pi w`` exactly (``w`` the winding number of the ring about the axis), and only the
+      Owen's T parts are summed.
+    """
+    def sum_by(own, values, n):
+        return _sum_by(own, values, n) if pairwise else np.bincount(own, np.asarray(values, dtype=float), minlength=n)
+
+    P = np.asarray(P, dtype=float)
+    Q = np.asarray(Q, dtype=float)
+    owner = np.asarray(owner, dtype=np.intp)
+    out = np.zeros((count, 3))
+    if len(P) == 0:
+        return out
+    n_e = np.bincount(owner, minlength=count)
+    C = np.stack([sum_by(owner, P[:, 0], count), sum_by(owner, P[:, 1], count)],
+                 axis=1) / np.maximum(n_e, 1)[:, None]
+    L = _max_by(owner, np.hypot(P[:, 0] - C[owner, 0], P[:, 1] - C[owner, 1]), count)
+    expo = a * L * (2.0 * np.hypot(C[:, 0], C[:, 1]) + L)
+    small = (n_e > 0) & (expo <= SMALL_CONTOUR_EXPONENT)
+    if truncate_radius is not None:
+        rmax = _max_by(owner, np.hypot(P[:, 0], P[:, 1]), count)
+        small &= rmax <= float(truncate_radius)
+    es = small[owner]
+    if np.any(es):
+        iz, ix, iy = _fan_quadrature(P[es], Q[es], C[owner[es]], a)
+        o = owner[es]
+        out[:, 0] += sum_by(o, ix, count)
+        out[:, 1] += sum_by(o, iy, count)
+        out[:, 2] += sum_by(o, iz, count)
+    eb = ~es
+    if not np.any(eb):
+        return out
+    Pb, Qb, o = P[eb], Q[eb], owner[eb]
+    def turns(theta, own):
+        """``sum theta`` by polygon, snapped to its multiple of 2 pi unless the axis is on the boundary."""
+        t = sum_by(own, theta, count)
+        w = np.round(t / (2.0 * math.pi))
+        return np.where(np.abs(t - 2.0 * math.pi * w) < 1e-9, 2.0 * math.pi * w, t)
+
+    # Owen's T's own error matters where nothing else is large: a ring that does not wind round the
+    # axis (off the axis, its share is the small remainder of the T differences); one that winds
+    # round it keeps Owen's T (its 2 pi w dominates, and its numbers stay those of the seed's example)
+    winds = np.abs(sum_by(o, np.arctan2(Pb[:, 0] * Qb[:, 1] - Pb[:, 1] * Qb[:, 0],
+                                          Pb[:, 0] * Qb[:, 0] + Pb[:, 1] * Qb[:, 1]), count)) > math.pi
+    gauss = ~winds[o]
+    if truncate_radius is None:
+        dtheta, tzs, ix, iy = _fan_parts(Pb, Qb, a, with_radials=False, by_gauss=gauss)
+        iz = (turns(dtheta, o) + sum_by(o, tzs, count)) / (2.0 * a)
+    else:
+        rc = float(truncate_radius)
+        A, B, inside, nonzero = _split_at_circle(Pb, Qb, rc)
+        o3 = np.repeat(o, 3)
+        fth, ftz, fx, fy = _fan_parts(A, B, a, with_radials=True, by_gauss=np.repeat(gauss, 3))
+        Ao, Bo = np.where(nonzero[:, None], A, 1.0), np.where(nonzero[:, None], B, 1.0)
+        sz, sx, sy = _sector(Ao, Bo, a, rc)
+        sth = np.arctan2(Ao[:, 0] * Bo[:, 1] - Ao[:, 1] * Bo[:, 0], Ao[:, 0] * Bo[:, 0] + Ao[:, 1] * Bo[:, 1])
+        fan_piece, sec_piece = nonzero & inside, nonzero & ~inside
+        theta = np.where(fan_piece, fth, np.where(sec_piece, sth, 0.0))
+        theta_sum = turns(theta, o3)
+        n_fan = sum_by(o3, fan_piece, count)
+        n_sec = sum_by(o3, sec_piece, count)
+        mixed = sum_by(o3, np.where(fan_piece, (fth + ftz) / (2.0 * a), np.where(sec_piece, sz, 0.0)), count)
+        only_fans = (theta_sum + sum_by(o3, np.where(fan_piece, ftz, 0.0), count)) / (2.0 * a)
+        only_sectors = theta_sum * (-math.expm1(-a * rc * rc) / (2.0 * a))
+        iz = np.where(n_sec == 0, only_fans, np.where(n_fan == 0, only_sectors, mixed))
+        ix = np.where(fan_piece, fx, np.where(sec_piece, sx, 0.0))
+        iy = np.where(fan_piece, fy, np.where(sec_piece, sy, 0.0))
+        o = o3
+    has = np.bincount(o, minlength=count) > 0
+    out[:, 0] += np.where(has, sum_by(o, ix, count), 0.0)
+    out[:, 1] += np.where(has, sum_by(o, iy, count), 0.0)
+    out[:, 2] += np.where(np.bincount(owner[eb], minlength=count) > 0, iz, 0.0)
+    return out
+
+
 def polygon_integrals(geom, a: float, truncate_radius: float | None = None) -> np.ndarray:
     """``[I_x, I_y, I_z]`` of a Polygon/MultiPolygon (holes subtract), see the module docstring."""
     P, Q = polygon_edges(geom)
-    iz, ix, iy = edge_integrals(P, Q, a, truncate_radius)
-    return np.array([ix.sum(), iy.sum(), iz.sum()])
+    return ring_integrals(P, Q, np.zeros(len(P), dtype=np.intp), 1, a, truncate_radius, pairwise=True)[0]
