@@ -240,16 +240,18 @@ class ForceSettings:
     max_level: int | None = None
     accommodation: float = 0.0
     energy_ratio: float = 0.0
+    allow_near_field: bool = False
 
     def method_options(self) -> dict:
+        near = {"allow_near_field": True} if self.allow_near_field else {}
         if self.method == "grid":
             return dict(rings=self.rings, sectors=self.sectors, node_rule=self.node_rule,
-                        area_rule=self.area_rule, center_rule=self.center_rule)
+                        area_rule=self.area_rule, center_rule=self.center_rule, **near)
         if self.method == "surface":
             return dict(truncate_at_divergence=self.truncate_at_divergence, shadowing=self.shadowing,
                         quadrature=self.quadrature, tolerance=self.tolerance, base_level=self.base_level,
                         max_level=self.max_level, accommodation=self.accommodation, energy_ratio=self.energy_ratio)
-        return dict(truncate_at_divergence=self.truncate_at_divergence)
+        return dict(truncate_at_divergence=self.truncate_at_divergence, **near)
 
 
 def force_settings_from_table(t: Section) -> ForceSettings:
@@ -263,6 +265,9 @@ def force_settings_from_table(t: Section) -> ForceSettings:
         if sectors > 360 and sizes.fits(sizes.grid_estimate(rings, 360).bytes):
             sizes.check(t, "sectors", est, f"sectors <= {int(allowed / rings):,} at rings = {rings}")
         sizes.check(t, "rings", est, f"rings <= {max(int(allowed / sectors), 1):,} at sectors = {sectors}")
+    if t.bool("allow_near_field", False) and t.str("method", "contour", choices=METHODS) == "surface":
+        raise t.error("allow_near_field", "applies to the projection methods (contour, grid) only",
+                      "remove it, or method = 'contour' or 'grid'")
     return ForceSettings(
         method=t.str("method", "contour", choices=METHODS),
         contour=t.str("contour", "convex", choices=CONTOUR_KINDS),
@@ -280,6 +285,7 @@ def force_settings_from_table(t: Section) -> ForceSettings:
         max_level=t.int("max_level", None, min=0) if "max_level" in t else None,
         accommodation=t.float("accommodation", 0.0, min=0.0, max=1.0),
         energy_ratio=t.float("energy_ratio", 0.0, min=0.0, max=1.0),
+        allow_near_field=t.bool("allow_near_field", False),
     )
 
 

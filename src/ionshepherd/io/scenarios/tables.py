@@ -23,7 +23,7 @@ PART_KEYS = ("position_m", "krylov_deg", "rotation_convention", "rotation_matrix
 POSE_KEYS = ("position_m", "krylov_deg", "rotation_convention", "rotation_matrix")
 FORCE_KEYS = ("method", "contour", "concave_ratio", "rings", "sectors", "node_rule", "area_rule", "center_rule",
               "truncate_at_divergence", "shadowing", "quadrature", "tolerance", "base_level", "max_level",
-              "accommodation", "energy_ratio")
+              "accommodation", "energy_ratio", "allow_near_field")
 
 # --- the camera path: [camera], [render] ---------------------------------------------------------
 CAMERA_KEYS = ("pixels", "pixel_size_m", "focal_length_m", "offset_m", "misalignment_deg", "z0_m",
