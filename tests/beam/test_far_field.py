@@ -267,3 +267,25 @@ def test_render_command_refuses_a_target_behind_the_thruster(capsys, tmp_path, e
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and "[pose] position_m" in lines[0] and "behind" in lines[0]
     assert not png.exists()  # no blank photo
+
+
+def test_the_surface_method_refuses_the_near_field_as_the_projection_methods_do():
+    # a 0.2 m box at 0.3 m: its nearest face at 0.2 m, in front of R0 / tan a0 = 0.373 m (seed 001's plume)
+    import warnings
+
+    from ionshepherd.beam.force import beam_force
+    from ionshepherd.beam.plume import Plume
+    from ionshepherd.beam.projection import Pose
+    from ionshepherd.beam.force.projected import NearFieldWarning
+    from ionshepherd.beam.targets import box
+    from ionshepherd.errors import InputError
+
+    plume, tg, pose = Plume.seed001_example(), box([0.2, 0.2, 0.2]), Pose.from_krylov([0, 0, 0.3], [0, 0, 0])
+    for method in ("surface", "contour"):
+        with pytest.raises(InputError, match="near field"):
+            beam_force(tg, pose, plume, method=method)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            r = beam_force(tg, pose, plume, method=method, allow_near_field=True)
+        assert any(issubclass(w.category, NearFieldWarning) for w in caught)
+        assert 0.99 < r.intercepted_fraction <= 1.0  # the box covers the whole beam there

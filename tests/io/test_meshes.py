@@ -65,3 +65,15 @@ def test_inward_wound_mesh_is_turned_outwards(tmp_path):
 def test_folder_instead_of_mesh_file(tmp_path):
     with pytest.raises(GeometryError, match="is a folder"):
         load_mesh(tmp_path)
+
+
+def test_a_fifo_is_refused_without_blocking(tmp_path):
+    import os
+
+    from ionshepherd.errors import GeometryError
+    from ionshepherd.io.meshes import load_mesh
+
+    fifo = tmp_path / "mesh.stl"
+    os.mkfifo(fifo)  # opening it for reading would block until a writer comes
+    with pytest.raises(GeometryError, match="FIFO|not a regular file"):
+        load_mesh(fifo)

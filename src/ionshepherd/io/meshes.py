@@ -12,7 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from ..beam.targets import Target
-from ..errors import GeometryError
+from ..errors import GeometryError, InputError
+from .atomic import regular_file
 
 __all__ = ["load_mesh", "MESH_FORMATS"]
 
@@ -47,6 +48,10 @@ def load_mesh(path: str | os.PathLike, scale: float = 1.0, recenter: bool = Fals
         raise GeometryError("target.file", f"{str(p)!r} not found", "the path of an STL, OBJ or PLY file")
     if p.is_dir():
         raise GeometryError("target.file", f"{str(p)!r} is a folder", "the path of an STL, OBJ or PLY file")
+    try:  # a FIFO or a device would block or never end: refused from stat alone
+        regular_file(p, "target.file", "the path of an STL, OBJ or PLY file")
+    except InputError as exc:
+        raise GeometryError(exc.field, exc.problem, exc.fix) from None
     kind = p.suffix.lower().lstrip(".")
     if kind not in MESH_FORMATS:
         raise GeometryError("target.file", f"{str(p)!r} is not an STL, OBJ or PLY file (suffix {p.suffix!r})",

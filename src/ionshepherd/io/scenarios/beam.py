@@ -250,7 +250,8 @@ class ForceSettings:
         if self.method == "surface":
             return dict(truncate_at_divergence=self.truncate_at_divergence, shadowing=self.shadowing,
                         quadrature=self.quadrature, tolerance=self.tolerance, base_level=self.base_level,
-                        max_level=self.max_level, accommodation=self.accommodation, energy_ratio=self.energy_ratio)
+                        max_level=self.max_level, accommodation=self.accommodation, energy_ratio=self.energy_ratio,
+                        **near)
         return dict(truncate_at_divergence=self.truncate_at_divergence, **near)
 
 
@@ -265,9 +266,6 @@ def force_settings_from_table(t: Section) -> ForceSettings:
         if sectors > 360 and sizes.fits(sizes.grid_estimate(rings, 360).bytes):
             sizes.check(t, "sectors", est, f"sectors <= {int(allowed / rings):,} at rings = {rings}")
         sizes.check(t, "rings", est, f"rings <= {max(int(allowed / sectors), 1):,} at sectors = {sectors}")
-    if t.bool("allow_near_field", False) and t.str("method", "contour", choices=METHODS) == "surface":
-        raise t.error("allow_near_field", "applies to the projection methods (contour, grid) only",
-                      "remove it, or method = 'contour' or 'grid'")
     return ForceSettings(
         method=t.str("method", "contour", choices=METHODS),
         contour=t.str("contour", "convex", choices=CONTOUR_KINDS),

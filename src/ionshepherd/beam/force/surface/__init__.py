@@ -85,6 +85,7 @@ from ...plume import Plume
 from ...projection import Pose, target_contour, to_thruster_frame
 from ...targets import Target
 from .. import contour as _contour
+from ..projected import check_far_field
 from ..result import ForceResult
 from .exact import exact_shadowing as _exact_shadowing
 from .geometry import _split, face_closed_mask, streamline_coordinates  # noqa: F401 - _split for the tests
@@ -139,6 +140,7 @@ def surface_force(
     accommodation: float = 0.0,
     energy_ratio: float = 0.0,
     with_contour: bool | None = None,
+    allow_near_field: bool = False,
 ):
     """Force and torque by integration of seed 001's eq. 1 over the lit surface (see the module docstring).
 
@@ -168,6 +170,9 @@ def surface_force(
         Count only ions inside the divergence cone (``r <= R0 h``), as the seed's grid does.
     accommodation, energy_ratio : float
         Share of the ions re-emitted diffusely, and their share of the incident energy (both 0 by default).
+    allow_near_field : bool
+        Conical plume: accept a target closer than R0 / tan a0 with a ``NearFieldWarning`` instead of
+        refusing it (as the projection methods do); the self-similar model refuses it always.
     with_contour : bool, optional
         Also build the exact silhouette (returned as ``contour``); default: in exact mode only.
 
@@ -197,6 +202,8 @@ def surface_force(
     if conical and zmin <= 0:
         raise GeometryError("pose.position_m", f"the target reaches behind the cone apex (z_T = {zmin:.4g} m)",
                             "place the target in front of the thruster")
+    if conical:  # in front of R0 / tan a0 the far-field plume does not hold: refused as by the projection methods
+        check_far_field(zmin, plume, allow_near_field, stacklevel=4)
     if not conical and zmin <= plume.far_field_start_m:
         raise GeometryError("pose.position_m",
                             f"the target reaches into the near region (z_T = {zmin:.4g} m, the far region "
