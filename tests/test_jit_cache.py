@@ -43,6 +43,16 @@ def test_key_follows_the_called_kernel_and_the_constants():
     assert f(3.0) == 7.0
 
 
+def test_an_inlined_kernel_has_its_own_key_and_the_same_value():
+    """A kernel numba inlines into its callers (``inline=True``) is another cache entry for them."""
+    from ionshepherd._jit import njit_cached
+
+    g, g_inline = njit_cached(_g2), njit_cached(_g2, inline=True)
+    assert g.py_func.__qualname__ != g_inline.py_func.__qualname__
+    assert cache_key(_f, {"_g": g, "_SCALE": 1.0}) != cache_key(_f, {"_g": g_inline, "_SCALE": 1.0})
+    assert njit_cached(_f, _g=g_inline, _SCALE=1.0)(3.0) == 7.0
+
+
 def test_an_edited_kernel_in_another_file_is_recompiled(tmp_path):
     """Two processes with numba's disk cache: the caller is cached, then its callee's file is edited."""
     (tmp_path / "kern.py").write_text("def g(x):\n    return x + 1.0\n")

@@ -71,16 +71,19 @@ def cache_key(fn, bound: dict | None = None) -> str:
     return h.hexdigest()[:16]
 
 
-def njit_cached(fn, qualname: str | None = None, **bound):
+def njit_cached(fn, qualname: str | None = None, *, inline: bool = False, **bound):
     """``numba.njit(cache=True)(fn)``, ``fn``'s global names re-bound to ``bound`` (the compiled kernels it
-    calls), cached under ``qualname`` (default ``fn``'s) plus the hash :func:`cache_key`."""
+    calls), cached under ``qualname`` (default ``fn``'s) plus the hash :func:`cache_key`.  ``inline``:
+    numba inlines ``fn`` into its callers at the IR level (``inline="always"``)."""
     import numba
 
     key = cache_key(fn, bound)
+    if inline:  # its callers' machine code holds its body: the key says so
+        key = hashlib.sha1(f"{key} inline".encode()).hexdigest()[:16]
     g = dict(fn.__globals__)
     g.update(bound)
     new = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, fn.__closure__)
     new.__qualname__ = f"{qualname or fn.__qualname__}_{key}"
-    dispatcher = numba.njit(cache=True)(new)
+    dispatcher = numba.njit(cache=True, inline="always" if inline else "never")(new)
     setattr(dispatcher, _KEY, key)
     return dispatcher

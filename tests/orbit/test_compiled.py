@@ -111,3 +111,29 @@ def test_cases_it_does_not_cover_run_in_python():
                                   simulate(model, ctl, boxed, compiled=False).states)
     other_air = _pair(atmosphere=lambda h: 1e-11)
     assert not C.eligible(other_air, ctl, SimulationSettings(duration_s=100.0))
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_the_compiled_samples_equal_the_numpy_evaluation(name):
+    """The forces and disturbance that simulate() reports on its samples, compiled (evaluate_samples)
+    against PairDynamics.evaluate on numpy arrays, at the same states.  Both evaluate the same kernels;
+    they differ only in libm's rounding (numpy's vectorised exp/sin/cos against the scalar ones): 1e-13
+    of each series' scale leaves a thousand times that and catches any term computed differently."""
+    from ionshepherd.orbit.dynamics import PairDynamics
+
+    model, ctl, kw = CASES[name]
+    st = SimulationSettings(duration_s=2 * model.orbit.period_s, **kw)
+    run = simulate(model, ctl, st, compiled=False)
+    Y = np.column_stack([run.states, run.true_anomaly_rad])
+    core = PairDynamics(model, ctl)
+    held = run.control_force_N if ctl.update_interval_s > 0 else None
+    F, Fc, dist = C.evaluate_samples(C.CompiledPair(core), Y, held)
+    h = None if held is None else (held[:, 0], held[:, 1], held[:, 2])
+    _, F_np, Fc_np, dist_np, _ = core.evaluate(*Y.T, held=h)
+    for got, want in ((F, np.column_stack(np.broadcast_arrays(*F_np))), (Fc, np.broadcast_to(Fc_np, Fc.shape)),
+                      (dist, np.column_stack(np.broadcast_arrays(*dist_np)))):
+        want = np.broadcast_to(want, got.shape)
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-13 * max(np.max(np.abs(want)), 1e-300))
+    assert np.ptp(F[:, 2]) > 0  # the control varies along the run (not a constant compared with itself)
+    if name != "eccentric_vacuum":
+        assert np.ptp(dist[:, 2]) > 0

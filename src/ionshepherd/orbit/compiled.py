@@ -36,7 +36,7 @@ from .._jit import njit_cached
 from . import control, dynamics, kepler, relative
 from .atmosphere import ConstantAtmosphere, ExponentialAtmosphere
 
-__all__ = ["HAVE_NUMBA", "enabled", "eligible", "CompiledPair", "integrate_segment", "make_dop853"]
+__all__ = ["HAVE_NUMBA", "enabled", "eligible", "CompiledPair", "integrate_segment", "evaluate_samples", "make_dop853"]
 
 
 def enabled() -> bool:
@@ -44,13 +44,13 @@ def enabled() -> bool:
     return HAVE_NUMBA and os.environ.get("IONSHEPHERD_COMPILED", "1") != "0"
 
 
-def _jit(fn, qualname: str | None = None, **compiled):
+def _jit(fn, qualname: str | None = None, *, inline: bool = False, **compiled):
     """``fn`` compiled by numba, its calls to other kernels re-bound to their compiled versions.
 
     ``qualname`` names a second compilation of the same function with other kernels (its own cache);
     the cache key follows every kernel below (:func:`ionshepherd._jit.njit_cached`).
     """
-    return njit_cached(fn, qualname, **compiled)
+    return njit_cached(fn, qualname, inline=inline, **compiled)
 
 
 if HAVE_NUMBA:  # the kernels, compiled as they are
@@ -142,13 +142,21 @@ def _density(h, h0, rho0, H):
     """The exponential table (:func:`ionshepherd.orbit.atmosphere.density_function`'s formula); NaN below 0 m."""
     if not h >= 0.0:
         return math.nan
-    i = np.searchsorted(h0, h, side="right") - 1
+    lo, hi = 0, h0.size  # np.searchsorted(h0, h, side="right") - 1, as a bisection without its overhead
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if h0[mid] <= h:
+            lo = mid + 1
+        else:
+            hi = mid
+    i = lo - 1
     return rho0[i] * math.exp(-(h - h0[i]) / H[i])
 
 
-def _rhs(t, s, p, h0, rho0, H, out):
-    """PairDynamics.evaluate + rhs on floats, from the compiled kernels: writes [v, a, omega] into ``out``."""
-    x, y, z, vx, vy, vz, nu = s[0], s[1], s[2], s[3], s[4], s[5], s[6]
+def _evaluate(x, y, z, vx, vy, vz, nu, p, h0, rho0, H, held, hx, hy, hz):
+    """:meth:`PairDynamics.evaluate <ionshepherd.orbit.dynamics.PairDynamics.evaluate>` on floats, from the
+    compiled kernels: (a_x, a_y, a_z, omega, F_x, F_y, F_z, F_c,y, a_D,x, a_D,y, a_D,z); the control force
+    is (hx, hy, hz) when ``held`` (zero-order hold), the feedback law otherwise."""
     r, rd, w, wd, k = _rates(p[_P], p[_E], p[_NP], p[_SQ], p[_MU], math.cos(nu), math.sin(nu))
     th = p[_ARGP] + nu
     cth, sth = math.cos(th), math.sin(th)
@@ -168,8 +176,8 @@ def _rhs(t, s, p, h0, rho0, H, out):
         Dnx, Dny, Dnz = _drag(_density((rn * rn + yn * yn + zn * zn) ** 0.5 - Re, h0, rho0, H), p[_BD], vnx, vny, vnz)
         Dpx, Dpy, Dpz = _drag(rho_s, p[_BAC], vsx, vsy, vsz)
         Fcy = _comp(p[_FMY], p[_FBY], Dsy, Dpy, Dny, ms, md, p[_CMAX])
-    if p[_HELD] > 0:
-        Fx, Fy, Fz = p[_HX], p[_HY], p[_HZ]
+    if held:
+        Fx, Fy, Fz = hx, hy, hz
     else:
         ux = uy = uz = 0.0
         dx, dy = x - p[_XN], y - p[_YN]
@@ -191,7 +199,31 @@ def _rhs(t, s, p, h0, rho0, H, out):
                          (p[_FBX] + Ddx) / md - (p[_FMX] + Dsx + Fx) / ms,
                          (p[_FBY] + Ddy) / md - (p[_FMY] + Dsy + Fcy + Fy) / ms,
                          (p[_FBZ] + Ddz) / md - (p[_FMZ] + Dsz + Fz) / ms)
+    return ax, ay, az, w, Fx, Fy, Fz, Fcy, Ddx / md - Dsx / ms, Ddy / md - Dsy / ms, Ddz / md - Dsz / ms
+
+
+def _rhs(t, s, p, h0, rho0, H, out):
+    """The right-hand side [v, a, omega] of one state ``s`` into ``out`` (:func:`_evaluate`)."""
+    vx, vy, vz = s[3], s[4], s[5]
+    ax, ay, az, w, _, _, _, _, _, _, _ = _evaluate(s[0], s[1], s[2], vx, vy, vz, s[6], p, h0, rho0, H,
+                                                   p[_HELD] > 0, p[_HX], p[_HY], p[_HZ])
     out[0], out[1], out[2], out[3], out[4], out[5], out[6] = vx, vy, vz, ax, ay, az, w
+
+
+def _samples(Y, p, h0, rho0, H, held, out):
+    """:func:`_evaluate` at every state of ``Y`` (N, 7) into ``out`` (N, 7): F_x, F_y, F_z, F_c,y and a_D;
+    ``held`` (N, 3) is the held control force of each sample, or (0, 3) for the feedback law."""
+    use_held = held.shape[0] > 0
+    for m in range(Y.shape[0]):
+        hx = hy = hz = 0.0
+        if use_held:
+            hx, hy, hz = held[m, 0], held[m, 1], held[m, 2]
+        r = _evaluate(Y[m, 0], Y[m, 1], Y[m, 2], Y[m, 3], Y[m, 4], Y[m, 5], Y[m, 6], p, h0, rho0, H,
+                      use_held, hx, hy, hz)
+        out[m, 0], out[m, 1], out[m, 2], out[m, 3] = r[4], r[5], r[6], r[7]
+        out[m, 4], out[m, 5], out[m, 6] = r[8], r[9], r[10]
+
+
 
 
 def _rms(x):
@@ -471,18 +503,35 @@ if HAVE_NUMBA:
     _density = _jit(_density)
     _rms = _jit(_rms)
     _dense = _jit(_dense)
-    _rhs = _jit(_rhs, _rates=_rates, _air=_air, _drag=_drag, _relacc=_relacc, _law7=_law7, _binxy=_binxy,
-                _lqrxy=_lqrxy, _comp=_comp, _density=_density, _sat=_sat)
+    _evaluate = _jit(_evaluate, inline=True, _rates=_rates, _air=_air, _drag=_drag, _relacc=_relacc, _law7=_law7,
+                     _binxy=_binxy, _lqrxy=_lqrxy, _comp=_comp, _density=_density, _sat=_sat)
+    _rhs = _jit(_rhs, _evaluate=_evaluate)
+    _samples = _jit(_samples, _evaluate=_evaluate)
     _pair_rhs = _jit(_pair_rhs, _rhs=_rhs)
     _no_events = _jit(_no_events)
     _pair_dop853 = make_dop853(_pair_rhs, _no_events, "pair")
 
 
-class _Solution:
-    """The part of ``solve_ivp``'s result the simulator reads."""
+def _peak_distance2(ys):
+    """The largest x^2 + y^2 + z^2 over the rows of ``ys`` (0 for none)."""
+    peak = 0.0
+    for m in range(ys.shape[0]):
+        d2 = ys[m, 0] * ys[m, 0] + ys[m, 1] * ys[m, 1] + ys[m, 2] * ys[m, 2]
+        if d2 > peak:
+            peak = d2
+    return peak
 
-    def __init__(self, t, y, nfev, status):
+
+if HAVE_NUMBA:
+    _peak_distance2 = _jit(_peak_distance2)
+
+
+class _Solution:
+    """The part of ``solve_ivp``'s result the simulator reads, and the largest |L|^2 over its samples."""
+
+    def __init__(self, t, y, nfev, status, peak_distance2_m2=0.0):
         self.t, self.y, self.nfev, self.status = t, y, nfev, status
+        self.peak_distance2_m2 = peak_distance2_m2
         self.message = {0: "The solver successfully reached the end of the integration interval.",
                         -1: "Required step size is less than spacing between numbers.",
                         -2: "The state became non-finite."}[status]
@@ -497,5 +546,18 @@ def integrate_segment(pair: CompiledPair, held, a: float, b: float, state: np.nd
     ys, _, nfev, status, _, _, _ = _pair_dop853((pair.with_held(held), pair.h0, pair.rho0, pair.H), float(a), y0,
                                                 float(b), float(rtol), np.full(y0.size, float(atol)), t_eval,
                                                 np.zeros(0), np.zeros(0, dtype=np.bool_))
-    return _Solution(t_eval if status == 0 else t_eval[:0], ys.T if status == 0 else np.empty((len(state), 0)),
-                     int(nfev), int(status))
+    if status != 0:
+        return _Solution(t_eval[:0], np.empty((len(state), 0)), int(nfev), int(status))
+    return _Solution(t_eval, ys.T, int(nfev), int(status), float(_peak_distance2(ys)))
+
+
+def evaluate_samples(pair: CompiledPair, states: np.ndarray, held: np.ndarray | None = None):
+    """The control force (N, 3), compensation force F_c,y (N,) and disturbance a_D (N, 3) at the states
+    (N, 7) of a run: :meth:`PairDynamics.evaluate <ionshepherd.orbit.dynamics.PairDynamics.evaluate>`
+    on arrays, compiled (the same kernels; it agrees with the numpy path to rounding).  ``held`` (N, 3)
+    is the held control force of each sample under zero-order hold."""
+    Y = np.ascontiguousarray(states, dtype=float)
+    h = np.zeros((0, 3)) if held is None else np.ascontiguousarray(held, dtype=float)
+    out = np.empty((Y.shape[0], 7))
+    _samples(Y, pair.params, pair.h0, pair.rho0, pair.H, h, out)
+    return out[:, 0:3], out[:, 3], out[:, 4:7]

@@ -430,7 +430,7 @@ def simulate(model: PairModel, controller: Controller, settings: SimulationSetti
         else:
             sol = solve_ivp(core.rhs(held), (a, b), state, method=settings.method, rtol=settings.rtol,
                             atol=settings.atol, t_eval=t_eval, events=events or None)
-        if sol.status == 0 and len(sol.t) and float(np.max(np.sum(sol.y[:3] ** 2, axis=0))) > lmax2:
+        if sol.status == 0 and len(sol.t) and _peak_distance2_m2(sol) > lmax2:
             nfev += sol.nfev
             used = events_lin
             sol = solve_ivp(core.rhs(held), (a, b), state, method=settings.method, rtol=settings.rtol,
@@ -459,28 +459,23 @@ def simulate(model: PairModel, controller: Controller, settings: SimulationSetti
 
     t = np.concatenate(ts)
     Y = np.concatenate(ys)
-    order = np.argsort(t, kind="stable")
-    t, Y = t[order], Y[order]
-    keep = np.concatenate([[True], np.diff(t) > 0])
-    t, Y = t[keep], Y[keep]
+    if not np.all(np.diff(t) > 0):  # an event's sample, or a segment's end twice: sort, keep the first
+        order = np.argsort(t, kind="stable")
+        t, Y = t[order], Y[order]
+        keep = np.concatenate([[True], np.diff(t) > 0])
+        t, Y = t[keep], Y[keep]
     x, y, z, vx, vy, vz, nu = (Y[:, i] for i in range(7))
-    if zoh:
-        Fctl = np.zeros((len(t), 3))
-        starts = np.array([s[0] for s in held_segments])
-        idx = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(held_segments) - 1)
-        # a sample exactly at a segment boundary belongs to the segment that ends there
-        for j, tj in enumerate(t):
-            i = idx[j]
-            if i > 0 and abs(tj - starts[i]) < 1e-9 * seg:
-                i -= 1
-            Fctl[j] = held_segments[i][2]
-        _, _, Fc, dist, Fbeam = core.evaluate(x, y, z, vx, vy, vz, nu, held=(Fctl[:, 0], Fctl[:, 1], Fctl[:, 2]))
+    held_series = _held_series(t, held_segments, seg) if zoh else None
+    if compiled is not None:  # the same kernels, compiled, on every sample (the beam force is constant here)
+        Fctl, Fc, Dist = _compiled.evaluate_samples(compiled, Y, held_series)
+        Fbeam = np.broadcast_to(np.asarray(core.Fb, dtype=float), (len(t), 3)).copy()
     else:
-        _, F, Fc, dist, Fbeam = core.evaluate(x, y, z, vx, vy, vz, nu)
-        Fctl = np.column_stack([np.broadcast_to(f, t.shape) for f in F])
-    Fbeam = np.column_stack([np.broadcast_to(np.asarray(f, dtype=float), t.shape) for f in Fbeam])
+        held = None if held_series is None else (held_series[:, 0], held_series[:, 1], held_series[:, 2])
+        _, F, Fc, dist, Fbeam = core.evaluate(x, y, z, vx, vy, vz, nu, held=held)
+        Fctl = held_series if zoh else np.column_stack([np.broadcast_to(f, t.shape) for f in F])
+        Fbeam = np.column_stack([np.broadcast_to(np.asarray(f, dtype=float), t.shape) for f in Fbeam])
+        Dist = np.column_stack([np.broadcast_to(d, t.shape) for d in dist])
     Fcomp = np.column_stack([np.zeros_like(t), np.broadcast_to(Fc, t.shape), np.zeros_like(t)])
-    Dist = np.column_stack([np.broadcast_to(d, t.shape) for d in dist])
     t_end = float(t[-1])
     n_orbits = int(math.floor(t_end / P + 1e-9))
     if zoh:
@@ -494,10 +489,15 @@ def simulate(model: PairModel, controller: Controller, settings: SimulationSetti
                 if overlap > 0 and j < n_orbits:
                     per_orbit[j] += absF * overlap
     else:
-        total = np.trapezoid(np.abs(Fctl), t, axis=0)
+        # the trapezoid rule as np.trapezoid computes it, each interval once: an orbit's impulse is
+        # the sum of its intervals (the same sums, in the same order, as np.trapezoid on its samples)
         absF = np.abs(Fctl)
-        per_orbit = np.array([np.trapezoid(absF[m], t[m], axis=0) for m in
-                              (_orbit_slice(t, j, P) for j in range(n_orbits))]).reshape(n_orbits, 3)
+        steps = np.diff(t)[:, None] * (absF[1:] + absF[:-1]) / 2.0
+        total = steps.sum(axis=0)
+        per_orbit = np.zeros((n_orbits, 3))
+        for j in range(n_orbits):
+            m = _orbit_slice(t, j, P)
+            per_orbit[j] = steps[m.start:max(m.start, m.stop - 1)].sum(axis=0)
     comp_impulse = float(np.trapezoid(np.maximum(-Fcomp[:, 1], 0.0), t))
     main_impulse = float(np.linalg.norm(model.main_thrust_force_N) * t_end)
     amp = np.full(3, np.nan)
@@ -511,6 +511,22 @@ def simulate(model: PairModel, controller: Controller, settings: SimulationSetti
         period_s=P, control_impulse_Ns=np.asarray(total), compensation_impulse_Ns=comp_impulse,
         main_thruster_impulse_Ns=main_impulse, impulse_per_orbit_Ns=per_orbit, steady_amplitude_m=amp,
         event=event, event_time_s=t_event, status=status, message=str(message), nfev=nfev, beam_force_N=Fbeam)
+
+
+def _peak_distance2_m2(sol) -> float:
+    """The largest |L|^2 over a segment's samples (the compiled path computes it with them)."""
+    peak = getattr(sol, "peak_distance2_m2", None)
+    return float(np.max(np.sum(sol.y[:3] ** 2, axis=0))) if peak is None else peak
+
+
+def _held_series(t: np.ndarray, held_segments: list, seg: float) -> np.ndarray:
+    """The held control force at each sample (N, 3): a sample at a segment boundary belongs to the
+    segment that ends there."""
+    starts = np.array([s[0] for s in held_segments])
+    forces = np.array([s[2] for s in held_segments], dtype=float).reshape(len(held_segments), 3)
+    idx = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(held_segments) - 1)
+    idx[(idx > 0) & (np.abs(t - starts[idx]) < 1e-9 * seg)] -= 1
+    return forces[idx]
 
 
 def _orbit_slice(t: np.ndarray, j: int, P: float) -> slice:
