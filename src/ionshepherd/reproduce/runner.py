@@ -18,16 +18,15 @@ stays under :data:`MEMORY_BUDGET_MB` in total.
 
 from __future__ import annotations
 
-import contextlib
 import os
 import resource
-import signal
-import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
+
+from ..io.interrupt import sigterm_as_interrupt as _sigterm_as_interrupt
 
 __all__ = [
     "JOB_COSTS",
@@ -216,24 +215,6 @@ def build_parts(names: list[str], out_dir: Path, quick: bool, workers: int = 1,
     for n in names:
         sections.extend(merge_sections([pieces[j] for j in jobs[n]]))
     return sections
-
-
-@contextlib.contextmanager
-def _sigterm_as_interrupt():
-    """While the workers run, SIGTERM raises KeyboardInterrupt in the parent (which then stops the workers
-    and lets ``output_dir`` remove this run's files, as on Ctrl-C), if SIGTERM has its default action."""
-    if threading.current_thread() is not threading.main_thread() or signal.getsignal(signal.SIGTERM) != signal.SIG_DFL:
-        yield
-        return
-
-    def handler(signum, frame):
-        raise KeyboardInterrupt("SIGTERM")
-
-    signal.signal(signal.SIGTERM, handler)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _parallel(todo: list[Job], out_dir: Path, quick: bool, workers: int, pieces: dict, done) -> None:

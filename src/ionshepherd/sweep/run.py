@@ -12,11 +12,8 @@ Dask is imported only by :func:`run_sweep_dask`; tqdm only for the progress bar.
 
 from __future__ import annotations
 
-import contextlib
 import os
-import signal
 import sys
-import threading
 import time
 import uuid
 from dataclasses import dataclass
@@ -24,6 +21,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from ..errors import IonShepherdError
+from ..io.interrupt import sigterm_as_interrupt as _sigterm_as_interrupt
 from .cases import plan_batches
 from .evaluate import STATUS_OK, error_text, evaluate_batch_table
 from .spec import Sweep
@@ -123,24 +121,6 @@ def _prepare(sweep: Sweep, store, resume: bool, log: Callable[[str], None] | Non
             "once, before stores had a lock); SweepStore.read and sweep-plot keep one row per case")
     todo = [i for i in range(sweep.n_cases) if i not in done]
     return st, lock, todo, len(done)
-
-
-@contextlib.contextmanager
-def _sigterm_as_interrupt():
-    """While the sweep runs, SIGTERM raises KeyboardInterrupt (so that the lock is released and the
-    batches written are kept, as on Ctrl-C), if SIGTERM has its default action and this is the main thread."""
-    if threading.current_thread() is not threading.main_thread() or signal.getsignal(signal.SIGTERM) != signal.SIG_DFL:
-        yield
-        return
-
-    def handler(signum, frame):
-        raise KeyboardInterrupt("SIGTERM")
-
-    signal.signal(signal.SIGTERM, handler)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _bar(total: int, initial: int, progress: bool):

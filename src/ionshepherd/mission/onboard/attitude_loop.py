@@ -36,16 +36,14 @@ from scipy.integrate import solve_ivp
 
 from ...beam.force import beam_force
 from ...beam.projection import Pose
-from ...constants import G0_M_S2
 from ...errors import InputError
 from ...frames import quat_from_matrix
-from ...orbit.dynamics import saturate
 from ...orbit.pair import Controller, PairModel
 from ...orbit.simulate import SimulationSettings, check_linearisation
 from ..attitude import euler_angular_acceleration, gravity_gradient_torque, quaternion_rate
 from ..detumbling import AimTable, _inertia, tilt_law
 from .estimator import CameraForceSensor, ExponentialFilter
-from .loop import ClosedLoopRun, ClosedLoopSettings, _EstimatedDynamics
+from .loop import ClosedLoopRun, ClosedLoopSettings, _EstimatedDynamics, _held_control, _loop_series, _segment_compensation
 
 #: Where the beam points: the nominal axis, or the debris' centre of mass (then the law's tilt from it).
 AIMS = ("axis", "centre")
@@ -326,7 +324,6 @@ def simulate_attitude_loop(model: PairModel, controller: Controller, settings: S
     grid = np.arange(n + 1) * grid_dt
     if T - grid[-1] > 1e-9 * grid_dt:
         grid = np.append(grid, T)
-    axis = Ln / np.linalg.norm(Ln)
     C0 = np.asarray(pose.rotation, dtype=float)  # body -> thruster at t = 0
     th0 = core.argp + settings.initial_true_anomaly_rad
     Cbi0 = _orbital(math.cos(th0), math.sin(th0)).T @ Rt @ C0
@@ -341,8 +338,6 @@ def simulate_attitude_loop(model: PairModel, controller: Controller, settings: S
     is_tilt = {float(v) for v in tilt_times}
     filt = ExponentialFilter(loop.filter_time_constant_s) if loop.estimator == "filtered" else None
     nominal = np.asarray(model.beam_force_N, dtype=float)
-    ms, md = model.shepherd.mass_kg, model.debris.mass_kg
-    lim = controller.max_force_N
     ts, ys = [np.array([0.0])], [state[None, :]]
     upd_t, F_true, F_est, helds, exact_err, comp_F, comp_t = [], [], [], [], [], [], [np.array([0.0])]
     control_impulse, photos, rays, event, t_hit, held, k_photo = 0.0, 0, 0, None, None, (0.0, 0.0, 0.0), 0
@@ -371,13 +366,7 @@ def simulate_attitude_loop(model: PairModel, controller: Controller, settings: S
                 B = Bn + R @ (state[:3] - Ln)
                 ex = beam_force(target, Pose(B, CbT), plume, method="contour", contour="convex")
                 exact_err.append(float(np.linalg.norm(Rt @ np.asarray(ex.force_N, dtype=float) - Ft)))
-            core.set_estimate(Fe)
-            x, y, z, vx, vy, vz, nu = state[:7].tolist()
-            fs = core.evaluate(x, y, z, vx, vy, vz, nu)
-            held = core.feedback(x, y, z, vx, vy, vz, fs[0][3], *core.rates(nu)[3:5])
-            if loop.feed_forward:
-                held = (saturate(held[0] + ms / md * float(Fe[0]), lim[0]), held[1],
-                        saturate(held[2] + ms / md * float(Fe[2]), lim[2]))
+            held = _held_control(core, state, Fe, loop.feed_forward)
             upd_t.append(a)
             F_true.append(Ft)
             F_est.append(np.asarray(Fe, dtype=float))
@@ -402,30 +391,16 @@ def simulate_attitude_loop(model: PairModel, controller: Controller, settings: S
             Sy = np.column_stack([Sy, stop])
         ts.append(St)
         ys.append(Sy.T)
-        _, _, Fc, _, _ = core.evaluate(*(Sy[i] for i in range(7)), held=tuple(np.full(St.shape, h) for h in held))
         comp_t.append(St)
-        comp_F.append(np.broadcast_to(Fc, St.shape))
+        comp_F.append(_segment_compensation(core, St, Sy, held))
         control_impulse += float(np.sum(np.abs(held))) * ((St[-1] if len(St) else b) - a)
         if stop is not None:
             break
         state = sol.y[:, -1].copy()
         if progress is not None:
             progress(min(1.0, b / T))
-    core.set_estimate(F_est[0])
-    comp_F.insert(0, np.atleast_1d(core.evaluate(*ys[0][0][:7].tolist(), held=helds[0])[2]))
-    t = np.concatenate(ts)
-    Y = np.concatenate(ys)
-    tc = np.concatenate(comp_t)
-    Fc = np.concatenate([np.atleast_1d(np.asarray(f, dtype=float)) for f in comp_F])
-    keep = np.concatenate([[True], np.diff(t) > 0])
-    t, Y = t[keep], Y[keep]
-    keepc = np.concatenate([[True], np.diff(tc) > 0])
-    tc, Fc = tc[keepc], Fc[keepc]
-    off = Y[:, :3] - Ln
-    along = off @ axis
-    lateral = np.linalg.norm(off - along[:, None] * axis, axis=1)
-    comp_impulse = float(np.trapezoid(np.maximum(-Fc, 0.0), tc))
-    prop = control_impulse / (loop.control_isp_s * G0_M_S2) + comp_impulse / (loop.compensation_isp_s * G0_M_S2)
+    t, Y, along, lateral, comp_impulse, prop = _loop_series(core, ts, ys, comp_t, comp_F, F_est[0], helds[0], Ln,
+                                                             control_impulse, loop)
     W = Y[:, 11:14]
     info = {"times_s": t, "rate_rad_s": np.linalg.norm(W, axis=1), "angular_momentum_Nms": np.linalg.norm(W @ I.T, axis=1),
             "braking_impulse_Ns": Y[:, 14], "aligned_braking_impulse_Ns": Y[:, 15], "time_to_target_s": t_hit,

@@ -208,6 +208,50 @@ def _true_field(model: PairModel) -> PairModel:
                                main_thrust_force_N=tuple(model.main_thrust_force_N))
 
 
+def _held_control(core: "_EstimatedDynamics", state: np.ndarray, estimate_N, feed_forward: bool) -> tuple:
+    """The control force held over the next update (seed 000's feedback law at ``state``, the force
+    estimate ``estimate_N`` in the model), plus the lateral feed-forward (m_s/m_d) F_est when asked."""
+    core.set_estimate(estimate_N)
+    x, y, z, vx, vy, vz, nu = state[:7].tolist()
+    fs = core.evaluate(x, y, z, vx, vy, vz, nu)
+    held = core.feedback(x, y, z, vx, vy, vz, fs[0][3], *core.rates(nu)[3:5])
+    if feed_forward:
+        ms, md = core.model.shepherd.mass_kg, core.model.debris.mass_kg
+        lim = core.controller.max_force_N
+        held = (saturate(held[0] + ms / md * float(estimate_N[0]), lim[0]), held[1],
+                saturate(held[2] + ms / md * float(estimate_N[2]), lim[2]))
+    return held
+
+
+def _segment_compensation(core: "_EstimatedDynamics", times_s: np.ndarray, states: np.ndarray, held) -> np.ndarray:
+    """The compensation force F_c,y along one segment's samples (states (>= 7, N)), with its estimate."""
+    _, _, Fc, _, _ = core.evaluate(*(states[i] for i in range(7)), held=tuple(np.full(times_s.shape, h) for h in held))
+    return np.broadcast_to(Fc, times_s.shape)
+
+
+def _loop_series(core: "_EstimatedDynamics", ts: list, ys: list, comp_t: list, comp_F: list, first_estimate_N,
+                 first_held, nominal_m: np.ndarray, control_impulse_Ns: float, loop: "ClosedLoopSettings"):
+    """The run's samples joined (times, states, along-beam and lateral offsets) and its compensation
+    impulse and propellant (control impulse over the control Isp, compensation over its own)."""
+    core.set_estimate(first_estimate_N)
+    comp_F = [np.atleast_1d(np.asarray(core.evaluate(*ys[0][0][:7].tolist(), held=first_held)[2], dtype=float))] + comp_F
+    t = np.concatenate(ts)
+    Y = np.concatenate(ys)
+    tc = np.concatenate(comp_t)
+    Fc = np.concatenate([np.atleast_1d(np.asarray(f, dtype=float)) for f in comp_F])
+    keep = np.concatenate([[True], np.diff(t) > 0])
+    t, Y = t[keep], Y[keep]
+    keepc = np.concatenate([[True], np.diff(tc) > 0])
+    tc, Fc = tc[keepc], Fc[keepc]
+    axis = nominal_m / np.linalg.norm(nominal_m)
+    off = Y[:, :3] - nominal_m
+    along = off @ axis
+    lateral = np.linalg.norm(off - along[:, None] * axis, axis=1)
+    comp_impulse = float(np.trapezoid(np.maximum(-Fc, 0.0), tc))
+    prop = control_impulse_Ns / (loop.control_isp_s * G0_M_S2) + comp_impulse / (loop.compensation_isp_s * G0_M_S2)
+    return t, Y, along, lateral, comp_impulse, prop
+
+
 def simulate_closed_loop(model: PairModel, controller: Controller, settings: SimulationSettings,
                          loop: ClosedLoopSettings, sensor: CameraForceSensor | None = None,
                          progress: Callable[[float], None] | None = None) -> ClosedLoopRun:
@@ -243,7 +287,6 @@ def simulate_closed_loop(model: PairModel, controller: Controller, settings: Sim
     if T - grid[-1] > 1e-9 * grid_dt:
         grid = np.append(grid, T)
     Ln = np.asarray(model.nominal_position_m)
-    axis = Ln / np.linalg.norm(Ln)
     state = np.concatenate([Ln + np.asarray(settings.initial_offset_m), np.asarray(settings.initial_velocity_m_s),
                             [settings.initial_true_anomaly_rad]])
     bounds = list(np.arange(0.0, T, dt)) + [T]
@@ -251,8 +294,6 @@ def simulate_closed_loop(model: PairModel, controller: Controller, settings: Sim
         bounds.pop(-2)
     filt = ExponentialFilter(loop.filter_time_constant_s) if loop.estimator == "filtered" else None
     nominal = np.asarray(model.beam_force_N, dtype=float)
-    ms, md = model.shepherd.mass_kg, model.debris.mass_kg
-    lim = controller.max_force_N
 
     def table_event(t, s):
         return fld.inside_table(s[0], s[1], s[2])
@@ -279,12 +320,7 @@ def simulate_closed_loop(model: PairModel, controller: Controller, settings: Sim
             B = np.asarray(est.pose.position_m, dtype=float)
             dtorque.append(float(np.linalg.norm(est.torque_Nm - np.cross(np.asarray(sensor.rotation) @ Ft, B))))
             Fe = est.force_N if filt is None else np.asarray(sensor.rotation).T @ filt.update(est.force_thruster_N, dt)
-        core.set_estimate(Fe)
-        fs = core.evaluate(x, y, z, vx, vy, vz, nu)
-        held = core.feedback(x, y, z, vx, vy, vz, fs[0][3], *core.rates(nu)[3:5])
-        if loop.feed_forward:
-            held = (saturate(held[0] + ms / md * float(Fe[0]), lim[0]), held[1],
-                    saturate(held[2] + ms / md * float(Fe[2]), lim[2]))
+        held = _held_control(core, state, Fe, loop.feed_forward)
         upd_t.append(a)
         F_true.append(Ft)
         F_est.append(np.asarray(Fe, dtype=float))
@@ -303,33 +339,16 @@ def simulate_closed_loop(model: PairModel, controller: Controller, settings: Sim
             Sy = np.column_stack([Sy, sol.y_events[0][0]])
         ts.append(St)
         ys.append(Sy.T)
-        # the compensation thrust along the segment, with this segment's estimate
-        _, _, Fc, _, _ = core.evaluate(*(Sy[i] for i in range(7)), held=tuple(np.full(St.shape, h) for h in held))
         comp_t.append(St)
-        comp_F.append(np.broadcast_to(Fc, St.shape))
+        comp_F.append(_segment_compensation(core, St, Sy, held))
         control_impulse += float(np.sum(np.abs(held))) * ((St[-1] if len(St) else b) - a)
         if event is not None:
             break
         state = sol.y[:, -1].copy()
         if progress is not None:
             progress(min(1.0, b / T))
-    x0, y0, z0, vx0, vy0, vz0, nu0 = ys[0][0].tolist()
-    core.set_estimate(F_est[0])
-    Fc0 = core.evaluate(x0, y0, z0, vx0, vy0, vz0, nu0, held=helds[0])[2]
-    comp_F.insert(0, np.array([Fc0]))
-    t = np.concatenate(ts)
-    Y = np.concatenate(ys)
-    tc = np.concatenate(comp_t)
-    Fc = np.concatenate([np.atleast_1d(np.asarray(f, dtype=float)) for f in comp_F])
-    keep = np.concatenate([[True], np.diff(t) > 0])
-    t, Y = t[keep], Y[keep]
-    keepc = np.concatenate([[True], np.diff(tc) > 0])
-    tc, Fc = tc[keepc], Fc[keepc]
-    off = Y[:, :3] - Ln
-    along = off @ axis
-    lateral = np.linalg.norm(off - along[:, None] * axis, axis=1)
-    comp_impulse = float(np.trapezoid(np.maximum(-Fc, 0.0), tc))
-    prop = control_impulse / (loop.control_isp_s * G0_M_S2) + comp_impulse / (loop.compensation_isp_s * G0_M_S2)
+    t, Y, along, lateral, comp_impulse, prop = _loop_series(core, ts, ys, comp_t, comp_F, F_est[0], helds[0], Ln,
+                                                             control_impulse, loop)
     return ClosedLoopRun(loop.estimator, t, Y[:, :3], along, lateral, np.asarray(upd_t), np.asarray(F_true),
                          np.asarray(F_est), np.asarray(helds), control_impulse, comp_impulse, prop, photos, rays, event,
                          np.asarray(dtorque) if photos else None)
