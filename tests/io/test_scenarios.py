@@ -181,3 +181,22 @@ def test_budget_and_campaign_read_one_beam_efficiency_and_main_isp():
     assert bc.beam_efficiency == 0.7 and bc.main_isp_s == 3100.0
     with pytest.raises(ScenarioError, match=r"\[shepherd\] main_isp_s: is 2500 here but \[campaign\] main_isp_s = 3100"):
         read_budget(Scenario({**data, "shepherd": sh, "campaign": {**camp, "main_isp_s": 3100.0}}, "s.toml"))
+
+
+def test_a_list_of_names_from_a_table():
+    """``Section.names``: one name or a list of distinct names from the choices; anything else is one
+    error naming the table, the key and the names allowed."""
+    from ionshepherd.errors import ScenarioError
+    from ionshepherd.io.scenario import Section
+
+    choices = ("truth", "camera", "nominal")
+    t = Section({"a": "camera", "b": ["truth", "nominal"], "c": ["truth", "truth"], "d": ["sonar"], "e": [], "f": 3},
+                "estimator", "case.toml")
+    assert t.names("a", choices) == ["camera"]
+    assert t.names("b", choices) == ["truth", "nominal"]
+    assert t.names("missing", choices, ["truth"]) == ["truth"]
+    for key in "cdef":
+        with pytest.raises(ScenarioError) as e:
+            t.names(key, choices)
+        text = str(e.value)
+        assert "case.toml" in text and "[estimator]" in text and key in text and "'nominal'" in text

@@ -173,6 +173,16 @@ class Section:
             raise self.error(key, f"got {value!r}", "one of " + ", ".join(map(repr, choices)))
         return value
 
+    def names(self, key: str, choices: Sequence[str], default: Any = REQUIRED) -> list:
+        """A list of distinct names from ``choices`` (one name alone stands for a list of one)."""
+        raw = self.raw(key, default)
+        if isinstance(raw, str):
+            raw = [raw]
+        if not (isinstance(raw, list) and raw and all(isinstance(v, str) and v in choices for v in raw)
+                and len(set(raw)) == len(raw)):
+            raise self.error(key, f"got {raw!r}", "a list of distinct names from " + ", ".join(map(repr, choices)))
+        return list(raw)
+
     def bool(self, key: str, default: Any = REQUIRED) -> bool:
         """``true`` or ``false``."""
         if key not in self.data:

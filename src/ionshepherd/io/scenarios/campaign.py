@@ -144,12 +144,7 @@ def _estimator(sc: Scenario, mode: str, table_spec, windows, nominal_d: float):
         return None, None, 0.0
     t = sc.table("estimator")
     t.check_unknown(CAMPAIGN_ESTIMATOR_KEYS)
-    raw = t.raw("estimators", list(ESTIMATORS))
-    if isinstance(raw, str):
-        raw = [raw]
-    if not (isinstance(raw, list) and raw and all(isinstance(v, str) and v in ESTIMATORS for v in raw)
-            and len(set(raw)) == len(raw)):
-        raise t.error("estimators", f"got {raw!r}", "a list of distinct names from " + ", ".join(map(repr, ESTIMATORS)))
+    raw = t.names("estimators", ESTIMATORS, list(ESTIMATORS))
     if mode != "resolved":
         raise sc.table("campaign", required=False).error(
             "mode", f"is {mode!r} but [estimator] flies the resolved model (the averaged one keeps the formation "

@@ -165,12 +165,7 @@ def read_closed_loop(sc: Scenario, pair) -> ClosedLoopCase:
     """``[estimator]`` (+ ``[camera]``, ``[render]``) on top of the pair's :class:`~.simulation.SimulationCase`."""
     t = sc.table("estimator")
     t.check_unknown(ESTIMATOR_KEYS)
-    raw = t.raw("estimators", list(ESTIMATORS))
-    if isinstance(raw, str):
-        raw = [raw]
-    if not (isinstance(raw, list) and raw and all(isinstance(v, str) and v in ESTIMATORS for v in raw)
-            and len(set(raw)) == len(raw)):
-        raise t.error("estimators", f"got {raw!r}", "a list of distinct names from " + ", ".join(map(repr, ESTIMATORS)))
+    raw = t.names("estimators", ESTIMATORS, list(ESTIMATORS))
     st = sc.table("simulation")
     if not pair.controller.update_interval_s > 0:
         raise st.error("update_interval_s", "is 0 (continuous control) but [estimator] needs one photo per control update",
@@ -287,12 +282,7 @@ def read_detumbling(sc: Scenario) -> DetumblingCase:
             inertia = solid_inertia_kg_m2(target, m)
         except InputError as exc:
             raise t.error("inertia_kg_m2", exc.problem, "inertia_kg_m2 = [Ixx, Iyy, Izz] (kg m^2)") from None
-    laws = t.raw("laws", ["offset", "centre"])
-    if isinstance(laws, str):
-        laws = [laws]
-    if not (isinstance(laws, list) and laws and all(isinstance(v, str) and v in DETUMBLING_LAWS for v in laws)
-            and len(set(laws)) == len(laws)):
-        raise t.error("laws", f"got {laws!r}", "a list of distinct names from " + ", ".join(map(repr, DETUMBLING_LAWS)))
+    laws = t.names("laws", DETUMBLING_LAWS, ["offset", "centre"])
     d = t.float("distance_m", 10.0, unit="m", positive=True)
     rate = t.array("initial_rate_deg_s", np.array([0.0, 1.0, 0.0]), shape=(3,), unit="deg/s")
     target_rate = t.float("target_rate_deg_s", 0.05, unit="deg/s", positive=True)
