@@ -12,7 +12,12 @@ The command's own per-job lines (wall, CPU, peak RSS of each job) are printed to
 jobs summed.  ``--quick`` runs ``reproduce --quick`` instead of the whole report; ``--workers N`` passes
 N on (1: the serial report, for the ratio).
 Start-up: ``ionshepherd --version`` and ``ionshepherd force`` on the seed's cylinder (one pose), best of
-five, against ``python -c pass`` in the same run (the interpreter's own start, the floor).
+five, against ``python -c pass`` in the same run (the interpreter's own start, the floor).  They run
+as an installed package runs, with its bytecode (pip compiles it at install): ``PYTHONDONTWRITEBYTECODE``
+is dropped and the bytecode goes to ``out/benchmarks/pycache`` (``PYTHONPYCACHEPREFIX``, written by a
+first run that is not counted).  ``force_one_pose_from_source_s`` is the same run with
+``PYTHONDONTWRITEBYTECODE=1`` and no bytecode, compiling every module from source (this sandbox sets
+that variable: about 45 ms more).
 Nothing here is asserted.  The machine is shared: print ``/proc/loadavg`` beside the figures.
 """
 
@@ -33,17 +38,23 @@ SRC = HERE.parent / "src"
 EXAMPLE = SRC / "ionshepherd" / "examples" / "seed001_cylinder.toml"
 
 
-def _env() -> dict:
+def _env(bytecode: bool = True) -> dict:
     env = dict(os.environ)
     env["PYTHONPATH"] = str(SRC) + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+    if bytecode:  # as an installed package: its modules compiled once, not at every start
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
+        env["PYTHONPYCACHEPREFIX"] = str(HERE.parent / "out" / "benchmarks" / "pycache")
+    else:
+        env["PYTHONDONTWRITEBYTECODE"] = "1"
+        env.pop("PYTHONPYCACHEPREFIX", None)
     return env
 
 
-def _run(args: list[str]) -> tuple[float, float]:
+def _run(args: list[str], bytecode: bool = True) -> tuple[float, float]:
     """(wall s, peak RSS of the child in MB) of one subprocess run."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     t0 = time.perf_counter()
-    subprocess.run(args, env=_env(), check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    subprocess.run(args, env=_env(bytecode), check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     wall = time.perf_counter() - t0
     peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss  # max over the children so far, KB
     return wall, (peak if peak > before else float("nan")) / 1024.0
@@ -52,10 +63,13 @@ def _run(args: list[str]) -> tuple[float, float]:
 def startup(repeat: int = 5) -> dict:
     py = sys.executable
     cli = [py, "-m", "ionshepherd"]
+    force = cli + ["force", str(EXAMPLE), "--json"]
+    _run(force)  # writes the bytecode (not counted)
     res = {}
     for name, args in (("python_pass_s", [py, "-c", "pass"]), ("version_s", cli + ["--version"]),
-                       ("force_one_pose_s", cli + ["force", str(EXAMPLE), "--json"])):
+                       ("force_one_pose_s", force)):
         res[name] = min(_run(args)[0] for _ in range(repeat))
+    res["force_one_pose_from_source_s"] = min(_run(force, bytecode=False)[0] for _ in range(repeat))
     return res
 
 

@@ -80,9 +80,9 @@ def compiled_against_python(go, orbits: int) -> dict:
         return {"compiled": None}
     go(1e-9, 1e-10, True)  # compile, or load the cache
     best = {}
-    for name, flag in (("python", False), ("compiled", True)):
+    for name, flag, repeats in (("python", False, 3), ("compiled", True, 15)):  # best of: 30 ms runs are cheap
         t = math.inf
-        for _ in range(3):
+        for _ in range(repeats):
             t0 = time.perf_counter()
             res = go(1e-9, 1e-10, flag)
             t = min(t, time.perf_counter() - t0)
