@@ -16,13 +16,12 @@ import shapely
 from ...errors import GeometryError, InputError
 from .model import Camera, _finite_positive, sensor_to_plane
 from .render import RenderedImage
+from .threshold import THRESHOLD_METHODS, local_contrast, threshold_level
 
 __all__ = ["ImageContour", "ImageContourWarning", "ContourClippedWarning", "ManyBlobsWarning", "MANY_BLOBS",
            "AUTO_MIN_AREA_SHARE", "THRESHOLD_METHODS", "CONTOUR_SOURCES", "resolve_min_area_px", "threshold_level",
            "extract_contour"]
 
-#: Named thresholds (a number in (0, 1) is a fixed level).
-THRESHOLD_METHODS = ("otsu",)
 #: What ``find_contours`` runs on: the grey image at the threshold level (sub-pixel), or the binary image.
 CONTOUR_SOURCES = ("grey", "binary")
 
@@ -58,32 +57,6 @@ def resolve_min_area_px(value, largest_blob_px: int) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value >= 0):
         raise InputError("camera.min_blob_area_px", f"got {value!r}", "\"auto\", zero or a positive area in pixels")
     return float(value)
-
-
-def threshold_level(grey: np.ndarray, threshold: str | float = "otsu") -> float:
-    """The grey level that splits target from background (seed 001, step 3.B.1).
-
-    ``"otsu"``: Otsu's method (:func:`skimage.filters.threshold_otsu`), the middle of the optimal range
-    where it is flat (a crisp two-level image); a number in (0, 1): that fixed level of full scale.
-    """
-    if isinstance(threshold, str):
-        if threshold != "otsu":
-            raise InputError("camera.threshold", f"got {threshold!r}", "'otsu' or a fixed level in (0, 1)")
-        from skimage.filters import threshold_otsu
-
-        g = np.asarray(grey, dtype=float)
-        if float(g.max()) == float(g.min()):
-            raise GeometryError("image", f"is uniform (every pixel {float(g.max()):.4g}): no target to find",
-                                "a photo in which the target is brighter than the background")
-        # Otsu's between-class variance is flat between the two modes of a crisp two-level image, and
-        # skimage returns the lowest level of that plateau; take its middle (the same method run on the
-        # negative image gives the plateau's top), so that a sub-pixel contour sits at half contrast.
-        low = float(threshold_otsu(g))
-        high = 1.0 - float(threshold_otsu(1.0 - g))
-        return 0.5 * (low + high) if high > low else low
-    if isinstance(threshold, bool) or not isinstance(threshold, (int, float)) or not (0.0 < threshold < 1.0):
-        raise InputError("camera.threshold", f"got {threshold!r}", "'otsu' or a fixed level in (0, 1) of full scale")
-    return float(threshold)
 
 
 @dataclass(frozen=True, eq=False)
@@ -272,8 +245,11 @@ def extract_contour(
         Distance from the apex to the centre of mass along the beam, m (eq. 19); needed if ``correct``.
     projection_distance_m : float
         ``f`` of the plane the contour is returned on, m.
-    threshold : "otsu" or float
-        Level of the binary image ``B`` (:func:`threshold_level`).
+    threshold : "otsu", "local" or float
+        Level of the binary image ``B`` (:func:`~ionshepherd.beam.camera.threshold.threshold_level`);
+        ``"local"``: the image is first normalised by the local contrast
+        (:func:`~ionshepherd.beam.camera.threshold.local_contrast`) and cut at 0.5, half-way between
+        the sky and the face next to each edge (for a target whose faces differ in brightness).
     correct : bool
         Correct the camera offset (eq. 19, generalised); False gives the seed's uncorrected contour.
     contour_source : {"grey", "binary"}
@@ -331,7 +307,10 @@ def extract_contour(
         except InputError as exc:
             raise InputError("camera.min_hole_area_px", exc.problem, exc.fix) from None
     f = _finite_positive("projection_distance_m", projection_distance_m)
-    level = threshold_level(g, threshold)
+    if isinstance(threshold, str) and threshold == "local":
+        g, level = local_contrast(g), 0.5
+    else:
+        level = threshold_level(g, threshold)
     B = g > level
     if not B.any():
         raise GeometryError("image", f"no pixel is brighter than the threshold {level:.4g} (brightest {float(g.max()):.4g})",

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ...beam.camera import CONTOUR_SOURCES, Camera
+from ...beam.camera import CONTOUR_SOURCES, THRESHOLD_METHODS, Camera
 from ...beam.plume import Plume
 from ...beam.projection import Pose
 from ...beam import targets as _targets
@@ -89,10 +89,10 @@ def camera_from_table(t: Section) -> CameraSettings:
                       "the distance from the cone apex to the target's centre of mass along the beam")
     thr = t.raw("threshold", "otsu")
     if isinstance(thr, str):
-        if thr != "otsu":
-            raise t.error("threshold", f"got {thr!r}", "\"otsu\" or a fixed grey level in (0, 1) of full scale")
+        if thr not in THRESHOLD_METHODS:
+            raise t.error("threshold", f"got {thr!r}", "\"otsu\", \"local\" or a fixed grey level in (0, 1) of full scale")
     elif isinstance(thr, bool) or not isinstance(thr, (int, float)) or not (0.0 < thr < 1.0):
-        raise t.error("threshold", f"got {thr!r}", "\"otsu\" or a fixed grey level in (0, 1) of full scale")
+        raise t.error("threshold", f"got {thr!r}", "\"otsu\", \"local\" or a fixed grey level in (0, 1) of full scale")
     else:
         thr = float(thr)
     try:

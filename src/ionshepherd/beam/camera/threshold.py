@@ -1,0 +1,123 @@
+"""The level that tells the target from the sky (seed 001, step 3.B.1: "choosing some threshold").
+
+The seed leaves the threshold open.  Three choices:
+
+``"otsu"``
+    Otsu's method on the whole image (:func:`threshold_level`).  For a target whose lit faces have
+    about one grey level it puts the contour at half contrast, which is what the sub-pixel contour
+    needs.  It fails on a target with two distinct face levels (a bright end cap and a greyer side of
+    a cylinder seen obliquely): the image then has three levels, and Otsu's single split can fall
+    between the two faces, so the greyer face is taken for sky and the force is underestimated by
+    tens of per cent (measured on the tumbling cylinder of ``examples/tumbling_loop.toml``: 2 of 46
+    photos at 128 px, 30 % and 38 % low).
+``"local"``
+    Local contrast (:func:`local_contrast`): the image is rescaled pixel by pixel so that the sky is
+    0 and the face nearest to each pixel is 1, then cut at 0.5.  Every edge is then at half the
+    contrast between the sky and the face it bounds, whatever the faces' levels.
+a number in (0, 1)
+    A fixed level of full scale.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...errors import GeometryError, InputError
+
+__all__ = ["THRESHOLD_METHODS", "threshold_level", "sky_level", "local_contrast"]
+
+#: Named thresholds (a number in (0, 1) is a fixed level).
+THRESHOLD_METHODS = ("otsu", "local")
+
+#: :func:`local_contrast`: a pixel is surely the target's when it is this many sky-noise sigmas above
+#: the sky (or this share of the image's range, :data:`TARGET_MIN_CONTRAST`, if the photo is noiseless).
+TARGET_SIGMAS = 10.0
+TARGET_MIN_CONTRAST = 0.05
+#: :func:`local_contrast`: the face level of an edge is read this many pixels inside the target's
+#: outer pixels (past the anti-aliased edge), then, once the edges are known, this many inside half
+#: contrast (past a blurred edge: 3 px is 2 sigma of a 1.5 px blur, 98 % of the face level).
+INTERIOR_DEPTH_PX = 2
+HALF_CONTRAST_DEPTH_PX = 3
+
+
+def threshold_level(grey: np.ndarray, threshold: str | float = "otsu") -> float:
+    """The grey level that splits target from background (seed 001, step 3.B.1).
+
+    ``"otsu"``: Otsu's method (:func:`skimage.filters.threshold_otsu`), the middle of the optimal range
+    where it is flat (a crisp two-level image); a number in (0, 1): that fixed level of full scale.
+    (``"local"`` is not one level: :func:`local_contrast`.)
+    """
+    if isinstance(threshold, str):
+        if threshold != "otsu":
+            raise InputError("camera.threshold", f"got {threshold!r}", "'otsu', 'local' or a fixed level in (0, 1)")
+        from skimage.filters import threshold_otsu
+
+        g = np.asarray(grey, dtype=float)
+        _check_not_uniform(g)
+        # Otsu's between-class variance is flat between the two modes of a crisp two-level image, and
+        # skimage returns the lowest level of that plateau; take its middle (the same method run on the
+        # negative image gives the plateau's top), so that a sub-pixel contour sits at half contrast.
+        low = float(threshold_otsu(g))
+        high = 1.0 - float(threshold_otsu(1.0 - g))
+        return 0.5 * (low + high) if high > low else low
+    if isinstance(threshold, bool) or not isinstance(threshold, (int, float)) or not (0.0 < threshold < 1.0):
+        raise InputError("camera.threshold", f"got {threshold!r}", "'otsu', 'local' or a fixed level in (0, 1) of full scale")
+    return float(threshold)
+
+
+def _check_not_uniform(g: np.ndarray) -> None:
+    if float(g.max()) == float(g.min()):
+        raise GeometryError("image", f"is uniform (every pixel {float(g.max()):.4g}): no target to find",
+                            "a photo in which the target is brighter than the background")
+
+
+def sky_level(grey: np.ndarray) -> tuple[float, float]:
+    """The sky's grey level and its noise (median and 1.4826 x the median absolute deviation), from the
+    image's one-pixel frame below Otsu's level (the sky around a target in view), or from every pixel
+    below it when the target covers most of the frame."""
+    g = np.asarray(grey, dtype=float)
+    level = threshold_level(g, "otsu")
+    frame = np.concatenate([g[0], g[-1], g[1:-1, 0], g[1:-1, -1]])
+    sky = frame[frame < level]
+    if sky.size < max(16, 0.25 * frame.size):
+        sky = g[g < level]
+    b = float(np.median(sky))
+    return b, 1.4826 * float(np.median(np.abs(sky - b)))
+
+
+def local_contrast(grey: np.ndarray) -> np.ndarray:
+    """The image rescaled by the local contrast: (G - b) / (s - b), b the sky's level, s the level of
+    the target's face nearest to each pixel; an edge is at 0.5 of it (half coverage of a pixel).
+
+    The target's pixels are those above b + max(:data:`TARGET_SIGMAS` sigma, :data:`TARGET_MIN_CONTRAST`
+    of the range) (:func:`sky_level`).  The image median-filtered over 3 x 3 pixels (against the noise)
+    gives the face levels: every pixel takes the level of its nearest interior pixel
+    (:func:`scipy.ndimage.distance_transform_edt`), first :data:`INTERIOR_DEPTH_PX` pixels inside the
+    target's pixels (past the anti-aliasing), then, from that first cut at 0.5,
+    :data:`HALF_CONTRAST_DEPTH_PX` pixels inside half contrast (past a blur).
+    On a photo whose faces have one level this is Otsu's half contrast; on one with a bright and a
+    grey face each edge is cut at half its own contrast.
+    """
+    from scipy import ndimage
+
+    g = np.asarray(grey, dtype=float)
+    _check_not_uniform(g)
+    b, sigma = sky_level(g)
+    top = float(g.max())
+    target = g > b + max(TARGET_SIGMAS * sigma, TARGET_MIN_CONTRAST * (top - b))
+    if not target.any():
+        raise GeometryError("image", f"no pixel stands out of the sky (level {b:.4g}, noise {sigma:.3g})",
+                            "check that the target is in the field of view, or use a fixed camera.threshold")
+    face = ndimage.median_filter(g, size=3)
+    square = np.ones((3, 3), bool)
+
+    def normalised(inner):
+        rows, cols = ndimage.distance_transform_edt(~inner, return_distances=False, return_indices=True)
+        return (g - b) / np.maximum(face[rows, cols] - b, 1e-12)
+
+    inner = ndimage.binary_erosion(target, square, iterations=INTERIOR_DEPTH_PX)
+    if not inner.any():  # a target a few pixels across: its own pixels
+        inner = target
+    first = normalised(inner)
+    deeper = ndimage.binary_erosion(first > 0.5, square, iterations=HALF_CONTRAST_DEPTH_PX)
+    return normalised(deeper) if deeper.any() else first
