@@ -357,7 +357,7 @@ def test_many_blobs_warning_says_how_many_and_their_share():
     pieces bigger than specks: the warning names their number and the area they carry."""
     img, cam, plume, _ = _noisy_seed_photo(N=256)
     with pytest.warns(cm.ManyBlobsWarning, match=r"(\d+) separate blobs remain .* carry [0-9.]+ % of the contour's area"):
-        ic = cm.extract_contour(img, cam, z0_m=7.0, projection_distance_m=F_PLANE)
+        ic = cm.extract_contour(img, cam, z0_m=7.0, projection_distance_m=F_PLANE, threshold="otsu")
     assert ic.blobs > cm.MANY_BLOBS
 
 

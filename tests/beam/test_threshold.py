@@ -114,9 +114,30 @@ def test_a_blurred_edge_is_cut_where_otsu_cuts_a_one_level_target():
 
 
 def test_no_target_in_the_sky():
+    """A uniform image is refused; sky noise alone gives no target (nothing stands 5 sigma out of the
+    median-filtered sky) or, at worst, specks that the pipeline reports (ManyBlobsWarning), never a
+    silent contour."""
+    with pytest.raises(GeometryError, match="uniform"):
+        local_contrast(np.full((8, 8), 0.2))
     rng = np.random.default_rng(0)
-    g = 0.03 + rng.normal(0.0, 0.01, (64, 64))
-    with pytest.raises(GeometryError):
-        local_contrast(np.full((8, 8), 0.2))  # uniform
-    with pytest.raises(GeometryError, match="stands out of the sky"):
-        local_contrast(np.clip(g, 0, 1))  # noise alone: nothing 10 sigma above the sky
+    g = np.clip(0.03 + rng.normal(0.0, 0.01, (64, 64)), 0, 1)
+    cam = cm.Camera((64, 64), 1e-5, 0.01, np.zeros(3), np.zeros(3))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", cm.ContourClippedWarning)  # the noise reaches the border
+        warnings.simplefilter("error", cm.ManyBlobsWarning)
+        with pytest.raises((GeometryError, cm.ManyBlobsWarning)):
+            cm.extract_contour(g, cam, threshold="local", correct=False)
+
+
+def test_local_contrast_on_the_noisy_photo_where_otsu_breaks_the_target():
+    """docs/camera.md's noisy photo (sigma 0.15, 512 px): Otsu's level lands on the unlit faces (F_z
+    -6.8 %, 19 blobs); cut at half the local contrast the target stays one blob and F_z is within
+    5e-3 (the bound of the fixed level 0.25 that the page recommended for it; measured -9e-4)."""
+    from tests.beam.test_camera import F_PLANE, _noisy_seed_photo
+
+    img, cam, plume, exact = _noisy_seed_photo()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", cm.ImageContourWarning)
+        res = cm.force_from_image(img, cam, plume, z0_m=7.0, projection_distance_m=F_PLANE, threshold="local")
+    assert res.contour.blobs == 1
+    assert abs(res.force_N[2] / exact[2] - 1) < 5e-3

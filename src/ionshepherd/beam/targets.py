@@ -205,8 +205,9 @@ def _segments(segments) -> int:
 
 
 #: Sides of the mesh of a cylinder or frustum built without ``segments`` (the mesh-based methods use it;
-#: the contour method integrates the exact outline).
-MESH_SEGMENTS = 64
+#: the contour method integrates the exact outline): 256, a faceting error of 1.2e-5 in the force
+#: (7.8e-4 at 64), the same mesh as a scenario file's exact cylinder.
+MESH_SEGMENTS = 256
 #: Subdivisions of the mesh of a sphere built without ``subdivisions``.
 MESH_SUBDIVISIONS = 4
 

@@ -227,7 +227,7 @@ def extract_contour(
     *,
     z0_m: float | None = None,
     projection_distance_m: float = 1.0,
-    threshold: str | float = "otsu",
+    threshold: str | float = "local",
     correct: bool = True,
     contour_source: str = "grey",
     min_blob_area_px: float | str = "auto",

@@ -80,7 +80,7 @@ def force_from_image(
     z0_m: float | None = None,
     lidar_distance_m: float | None = None,
     projection_distance_m: float = 1.0,
-    threshold: str | float = "otsu",
+    threshold: str | float = "local",
     method: str = "contour",
     correct: bool = True,
     contour_source: str = "grey",

@@ -29,15 +29,19 @@ __all__ = ["THRESHOLD_METHODS", "threshold_level", "sky_level", "local_contrast"
 #: Named thresholds (a number in (0, 1) is a fixed level).
 THRESHOLD_METHODS = ("otsu", "local")
 
-#: :func:`local_contrast`: a pixel is surely the target's when it is this many sky-noise sigmas above
-#: the sky (or this share of the image's range, :data:`TARGET_MIN_CONTRAST`, if the photo is noiseless).
-TARGET_SIGMAS = 10.0
+#: :func:`local_contrast`: a pixel is surely the target's when, median-filtered over 3 x 3 pixels, it
+#: is this many of the filtered sky's noise sigmas above the sky (or this share of the image's range,
+#: :data:`TARGET_MIN_CONTRAST`, if the photo is noiseless).  The filter divides the noise by about 2.5,
+#: so a face 0.4 above a sky of sigma 0.15 (the noisy example of docs/camera.md) still stands out.
+TARGET_SIGMAS = 5.0
 TARGET_MIN_CONTRAST = 0.05
 #: :func:`local_contrast`: the face level of an edge is read this many pixels inside the target's
 #: outer pixels (past the anti-aliased edge), then, once the edges are known, this many inside half
 #: contrast (past a blurred edge: 3 px is 2 sigma of a 1.5 px blur, 98 % of the face level).
 INTERIOR_DEPTH_PX = 2
 HALF_CONTRAST_DEPTH_PX = 3
+#: :func:`local_contrast` works in the target's bounding box widened by this (beyond: the sky).
+CROP_MARGIN_PX = 8
 
 
 def threshold_level(grey: np.ndarray, threshold: str | float = "otsu") -> float:
@@ -72,15 +76,13 @@ def _check_not_uniform(g: np.ndarray) -> None:
 
 
 def sky_level(grey: np.ndarray) -> tuple[float, float]:
-    """The sky's grey level and its noise (median and 1.4826 x the median absolute deviation), from the
-    image's one-pixel frame below Otsu's level (the sky around a target in view), or from every pixel
-    below it when the target covers most of the frame."""
+    """The sky's grey level and its noise (median and 1.4826 x the median absolute deviation, robust to
+    the target's pixels while they are a minority) from the image's one-pixel frame, the sky around a
+    target in view; from the pixels below Otsu's level when the target covers 30 % of the frame or more."""
     g = np.asarray(grey, dtype=float)
     level = threshold_level(g, "otsu")
     frame = np.concatenate([g[0], g[-1], g[1:-1, 0], g[1:-1, -1]])
-    sky = frame[frame < level]
-    if sky.size < max(16, 0.25 * frame.size):
-        sky = g[g < level]
+    sky = frame if np.count_nonzero(frame < level) >= 0.7 * frame.size else g[g < level]
     b = float(np.median(sky))
     return b, 1.4826 * float(np.median(np.abs(sky - b)))
 
@@ -89,9 +91,9 @@ def local_contrast(grey: np.ndarray) -> np.ndarray:
     """The image rescaled by the local contrast: (G - b) / (s - b), b the sky's level, s the level of
     the target's face nearest to each pixel; an edge is at 0.5 of it (half coverage of a pixel).
 
-    The target's pixels are those above b + max(:data:`TARGET_SIGMAS` sigma, :data:`TARGET_MIN_CONTRAST`
-    of the range) (:func:`sky_level`).  The image median-filtered over 3 x 3 pixels (against the noise)
-    gives the face levels: every pixel takes the level of its nearest interior pixel
+    The image median-filtered over 3 x 3 pixels (against the noise) gives the sky (:func:`sky_level`),
+    the target's pixels (above b + max(:data:`TARGET_SIGMAS` sigma, :data:`TARGET_MIN_CONTRAST` of the
+    range), sigma the filtered sky's noise) and the face levels: every pixel takes the level of its nearest interior pixel
     (:func:`scipy.ndimage.distance_transform_edt`), first :data:`INTERIOR_DEPTH_PX` pixels inside the
     target's pixels (past the anti-aliasing), then, from that first cut at 0.5,
     :data:`HALF_CONTRAST_DEPTH_PX` pixels inside half contrast (past a blur).
@@ -102,22 +104,32 @@ def local_contrast(grey: np.ndarray) -> np.ndarray:
 
     g = np.asarray(grey, dtype=float)
     _check_not_uniform(g)
-    b, sigma = sky_level(g)
-    top = float(g.max())
-    target = g > b + max(TARGET_SIGMAS * sigma, TARGET_MIN_CONTRAST * (top - b))
-    if not target.any():
-        raise GeometryError("image", f"no pixel stands out of the sky (level {b:.4g}, noise {sigma:.3g})",
-                            "check that the target is in the field of view, or use a fixed camera.threshold")
     face = ndimage.median_filter(g, size=3)
+    b, sigma = sky_level(face)
+    top = float(face.max())
+    target = face > b + max(TARGET_SIGMAS * sigma, TARGET_MIN_CONTRAST * (top - b))
+    if not target.any():
+        raise GeometryError("image", f"no pixel stands out of the sky (level {b:.4g}, noise {sigma:.3g} after a "
+                            "3 x 3 median)", "check that the target is in the field of view, or use a fixed camera.threshold")
+    # the work is done in the target's bounding box widened by CROP_MARGIN_PX; the sky beyond is scaled
+    # by the faces' median level (it is far below 0.5 there whatever the scale)
+    rows_t, cols_t = np.nonzero(target)
+    r0, r1 = max(0, int(rows_t.min()) - CROP_MARGIN_PX), min(g.shape[0], int(rows_t.max()) + CROP_MARGIN_PX + 1)
+    c0, c1 = max(0, int(cols_t.min()) - CROP_MARGIN_PX), min(g.shape[1], int(cols_t.max()) + CROP_MARGIN_PX + 1)
+    gc, fc, tc = g[r0:r1, c0:c1], face[r0:r1, c0:c1], target[r0:r1, c0:c1]
     square = np.ones((3, 3), bool)
 
     def normalised(inner):
         rows, cols = ndimage.distance_transform_edt(~inner, return_distances=False, return_indices=True)
-        return (g - b) / np.maximum(face[rows, cols] - b, 1e-12)
+        return (gc - b) / np.maximum(fc[rows, cols] - b, 1e-12)
 
-    inner = ndimage.binary_erosion(target, square, iterations=INTERIOR_DEPTH_PX)
+    inner = ndimage.binary_erosion(tc, square, iterations=INTERIOR_DEPTH_PX)
     if not inner.any():  # a target a few pixels across: its own pixels
-        inner = target
+        inner = tc
     first = normalised(inner)
     deeper = ndimage.binary_erosion(first > 0.5, square, iterations=HALF_CONTRAST_DEPTH_PX)
-    return normalised(deeper) if deeper.any() else first
+    if deeper.any():
+        inner = deeper
+    out = (g - b) / max(float(np.median(fc[inner])) - b, 1e-12)
+    out[r0:r1, c0:c1] = normalised(inner)
+    return out

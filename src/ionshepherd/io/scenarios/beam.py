@@ -117,9 +117,8 @@ def target_from_table(t: Section) -> _targets.Target:
     if shape == "cylinder":
         L, D = t.float("length_m", unit="m", positive=True), t.float("diameter_m", unit="m", positive=True)
         seg = t.int("segments", min=3) if "segments" in t else None  # absent: the exact outline
-        _check_segments(t, 256 if seg is None else seg)
-        return _wrap(t, "diameter_m" if D < L else "length_m", _targets.cylinder, L, D, seg, name=name,
-                     mesh_segments=256)
+        _check_segments(t, _targets.MESH_SEGMENTS if seg is None else seg)
+        return _wrap(t, "diameter_m" if D < L else "length_m", _targets.cylinder, L, D, seg, name=name)
     if shape == "box":
         return _wrap(t, "size_m", _targets.box, t.array("size_m", shape=(3,), unit="m", positive=True), name=name)
     if shape == "sphere":

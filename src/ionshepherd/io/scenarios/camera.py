@@ -36,7 +36,7 @@ class CameraSettings:
     camera: Camera
     z0_m: float | None = None
     lidar_distance_m: float | None = None
-    threshold: str | float = "otsu"
+    threshold: str | float = "local"
     contour_source: str = "grey"
     correct: bool = True
     min_blob_area_px: float | str = "auto"
@@ -87,7 +87,7 @@ def camera_from_table(t: Section) -> CameraSettings:
     if z0 is not None and z0 <= offset[2]:
         raise t.error("z0_m", f"{z0!r} m is not beyond the camera (offset_m z = {offset[2]!r} m)",
                       "the distance from the cone apex to the target's centre of mass along the beam")
-    thr = t.raw("threshold", "otsu")
+    thr = t.raw("threshold", "local")
     if isinstance(thr, str):
         if thr not in THRESHOLD_METHODS:
             raise t.error("threshold", f"got {thr!r}", "\"otsu\", \"local\" or a fixed grey level in (0, 1) of full scale")
