@@ -140,7 +140,7 @@ def test_photo_result_keeps_its_keys():
     cam = cm.Camera.framing(t, POSE, pixels=(64, 64))
     d = cm.force_from_image(cm.render(t, POSE, cam, supersample=2), cam, PLUME, z0_m=7.0).as_dict()
     assert list(d) == ["force_N", "torque_Nm", "intercepted_fraction", "method", "contour_area_m2",
-                       "projection_distance_m", "diagnostics", "threshold_level", "corrected", "z0_m", "blobs",
+                       "projection_distance_m", "diagnostics", "threshold", "threshold_level", "corrected", "z0_m", "blobs",
                        "holes", "touches_border", "min_blob_area_px", "min_hole_area_px", "dropped_blobs",
                        "filled_holes", "dropped_area_px", "contour_points", "torque_is_estimate",
                        "center_of_mass_estimate_m"]

@@ -82,7 +82,9 @@ def run_force_image(args: argparse.Namespace) -> int:
         return 0
     sc = case
     F, T = out["force_N"], out["torque_Nm"]
-    print(f"photo {args.image}, method {run.method}, threshold {out['threshold_level']:.4g}, "
+    thr = ("local (half the local contrast at each edge)" if out["threshold"] == "local"
+           else f"{out['threshold']} {out['threshold_level']:.4g}")
+    print(f"photo {args.image}, method {run.method}, threshold {thr}, "
           f"z0 {out['z0_m']:.4g} m, {'corrected' if out['corrected'] else 'uncorrected'} contour "
           f"({out['blobs']} blob(s), {out['holes']} hole(s)), beam thrust {sc.plume.momentum_flux_N:.6g} N")
     print(f"{'F_x N':>13} {'F_y N':>13} {'F_z N':>13} {'T_x N m':>13} {'T_y N m':>13} {'T_z N m':>13} {'share':>7}")

@@ -120,7 +120,7 @@ class ForceRun:
 
 
 #: Keys of the photo pipeline's result that ``force --image --json`` prints.
-IMAGE_KEYS = ("threshold_level", "corrected", "z0_m", "blobs", "holes", "touches_border", "min_blob_area_px",
+IMAGE_KEYS = ("threshold", "threshold_level", "corrected", "z0_m", "blobs", "holes", "touches_border", "min_blob_area_px",
               "min_hole_area_px", "dropped_blobs", "filled_holes", "dropped_area_px", "contour_points",
               "contour_area_m2", "projection_distance_m")
 

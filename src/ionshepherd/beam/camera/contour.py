@@ -66,9 +66,10 @@ class ImageContour:
     Attributes
     ----------
     level : float
-        Threshold used (grey level, full scale 1).
+        Threshold used: a grey level (full scale 1), or 0.5 of the local contrast when
+        ``threshold_method`` is ``"local"``.
     binary : ndarray (M, N) of bool
-        ``B``: pixels brighter than ``level``.
+        ``B``: pixels above ``level``.
     rings_px : list of ndarray (K, 2)
         ``C``: the contour rings in pixel positions ``[c1, c2]`` (column, row; 0-based, pixel centres
         at integers), closed (first point repeated).
@@ -92,6 +93,8 @@ class ImageContour:
         Specks removed: blobs above the level and holes below it with fewer pixels than those sizes.
     dropped_area_px : float
         Net pixels that speck removal took away (removed blob pixels less filled hole pixels).
+    threshold_method : str
+        ``"local"``, ``"otsu"`` or ``"fixed"``.
     """
 
     level: float
@@ -110,15 +113,16 @@ class ImageContour:
     dropped_blobs: int = 0
     filled_holes: int = 0
     dropped_area_px: float = 0.0
+    threshold_method: str = "fixed"
 
     def __repr__(self) -> str:
-        return (f"ImageContour(level {self.level:.4g}, {self.blobs} blob(s), {self.holes} hole(s), "
+        return (f"ImageContour({self.threshold_method} level {self.level:.4g}, {self.blobs} blob(s), {self.holes} hole(s), "
                 f"{sum(len(r) - 1 for r in self.rings_px)} points, area {float(self.plane.area):.4g} m^2 at "
                 f"f = {self.projection_distance_m:.4g} m, {'corrected' if self.corrected else 'uncorrected'}"
                 f"{', touches the border' if self.touches_border else ''})")
 
     def as_dict(self) -> dict:
-        return {"threshold_level": self.level, "corrected": self.corrected, "z0_m": self.z0_m,
+        return {"threshold": self.threshold_method, "threshold_level": self.level, "corrected": self.corrected, "z0_m": self.z0_m,
                 "blobs": self.blobs, "holes": self.holes, "touches_border": self.touches_border,
                 "min_blob_area_px": self.min_blob_area_px, "min_hole_area_px": self.min_hole_area_px,
                 "dropped_blobs": self.dropped_blobs, "filled_holes": self.filled_holes,
@@ -358,4 +362,5 @@ def extract_contour(
                       f"camera.threshold, or lower the noise)", ManyBlobsWarning, stacklevel=2)
     dropped_px = float((drop & ~fill).sum()) - float((fill & ~drop).sum())
     return ImageContour(level, B, rings_px, sensor, plane, bool(correct), None if z0_m is None else float(z0_m),
-                        f, len(parts), n_holes, touches, mb, mh, n_drop, n_fill, dropped_px)
+                        f, len(parts), n_holes, touches, mb, mh, n_drop, n_fill, dropped_px,
+                        threshold if isinstance(threshold, str) else "fixed")
