@@ -64,7 +64,10 @@ class _VersionAction(argparse.Action):
         super().__init__(option_strings, dest, nargs=0, help="print the versions of ionshepherd and its dependencies")
 
     def __call__(self, parser, namespace, values, option_string=None):
-        print(versions_text())
+        try:
+            print(versions_text(), flush=True)
+        except BrokenPipeError:  # `ionshepherd --version | head -1`: the reader left
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         parser.exit()
 
 

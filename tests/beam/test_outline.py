@@ -301,14 +301,20 @@ def test_open_frustum_and_meshes_stay_polygons():
 
 
 def test_mesh_methods_keep_the_tessellation():
-    """The exact cylinder still has its 64-gon mesh for the surface, render, ray and compound methods."""
+    """The exact cylinder still has its 256-gon mesh (MESH_SEGMENTS) for the surface, render, ray and
+    compound methods, the same as a scenario file's exact cylinder (API and CLI give the same numbers)."""
+    from ionshepherd.io.scenario import Scenario
+    from ionshepherd.io.scenarios.beam import target_from_table
+
     cyl = targets.cylinder(2.6, 2.2)
-    assert len(cyl.faces) == 4 * targets.MESH_SEGMENTS
-    np.testing.assert_array_equal(cyl.vertices_m, targets.cylinder(2.6, 2.2, 64).vertices_m)
+    assert targets.MESH_SEGMENTS == 256 and len(cyl.faces) == 4 * targets.MESH_SEGMENTS
+    np.testing.assert_array_equal(cyl.vertices_m, targets.cylinder(2.6, 2.2, 256).vertices_m)
     g = beam_force(cyl, SEED_POSE, PLUME, method="grid", projection_distance_m=F_PLANE, rings=20, sectors=36)
-    g64 = beam_force(targets.cylinder(2.6, 2.2, 64), SEED_POSE, PLUME, method="grid", projection_distance_m=F_PLANE,
-                     rings=20, sectors=36)
-    np.testing.assert_array_equal(g.force_N, g64.force_N)
+    g256 = beam_force(targets.cylinder(2.6, 2.2, 256), SEED_POSE, PLUME, method="grid", projection_distance_m=F_PLANE,
+                      rings=20, sectors=36)
+    np.testing.assert_array_equal(g.force_N, g256.force_N)
+    from_file = target_from_table(Scenario({"target": {"shape": "cylinder", "length_m": 2.6, "diameter_m": 2.2}}).table("target"))
+    np.testing.assert_array_equal(from_file.vertices_m, cyl.vertices_m)
 
 
 def test_grid_at_high_resolution_approaches_the_exact_outline():

@@ -225,7 +225,7 @@ def _figure6(out_dir, quick, plume, pose, cyl, E, true, B, N):
     axes[0].imshow(img.grey, cmap="gray", vmin=0, vmax=1)
     for r in ic.rings_px:
         axes[0].plot(r[:, 0], r[:, 1], "r-", lw=0.7)
-    axes[0].set_title(f"rendered photo {N} x {N}, camera offset 0.2 m along y; contour (Otsu level {ic.level:.3f})",
+    axes[0].set_title(f"rendered photo {N} x {N}, camera offset 0.2 m along y; contour ({ic.threshold_method} threshold)",
                       fontsize=9)
     axes[0].set_xlabel("c1 (column, +x)")
     axes[0].set_ylabel("c2 (row, +y)")
@@ -253,7 +253,8 @@ def _figure6(out_dir, quick, plume, pose, cyl, E, true, B, N):
               f"camera of {N} x {N} pixels of {cam.pixel_size_m * 1e6:.3g} um, focal length 16 mm (field of view "
               f"{cam.field_of_view_deg[0]:.3g} deg), focal point at the apex or offset by 0.2 m along y. Photos are "
               "ray-cast (trimesh/Embree, 8 x 8 supersampling at the edges, Lambert shading), independently of the "
-              "projection code; the pipeline is the seed's: grey image, Otsu threshold, scikit-image's sub-pixel "
+              "projection code; the pipeline is the seed's: grey image, threshold (half the local contrast at each edge, "
+              "docs/camera.md), scikit-image's sub-pixel "
               "contour, eq. 15, the offset correction (eq. 19, with the factor f, see notes), the exact contour "
               "integral for the force.",
         tables=[table, table_b],
@@ -424,10 +425,9 @@ def _distance(out_dir, quick, plume, cyl, rng):
     sec = ReportSection(STUDY, tables=[t_d],
                         figures=[Figure("seed001_camera_distance.png", "Force error vs distance, random attitudes")])
     sec.notes += [
-        "The threshold sets a sub-pixel bias: with Lambert shading a fixed (or Otsu) level is not at half the local "
-        "contrast, so the contour sits up to about 0.4 px off the edge where the target is darkest or brightest. "
-        "Crisp (not anti-aliased) photos contoured on the binary image do better than this, anti-aliased ones on the "
-        "grey image are the realistic case.",
+        "The photo is cut at half the local contrast between the sky and the face beside each edge: with Lambert "
+        "shading a single (fixed or Otsu) level is not, and put the contour up to about 0.4 px off the edge where "
+        "the target is darkest or brightest (the former default; docs/camera.md, 'The threshold').",
         "The uncorrected contour's error grows linearly with the offset (parallax f c / z0); the corrected one is "
         "limited by eq. 19's single depth, a floor that also grows with the offset but stays far below 1 % in |F| "
         "for the seed's 0.1-0.2 m.",
@@ -452,9 +452,9 @@ def _resolution(out_dir, quick, plume, pose, cyl, E, B):
                 rows_n.append([N, float(off[1]), src, cam.pixel_size_m * F_PLANE_M / FOCAL_M * 1e6, e, ez, exy])
     t_n = Table("seed001_camera_resolution", "Force error against the image resolution (z0 exact)",
                 ["N = M", "offset y m", "contour from", "pixel on the plane um", "e", "e_z", "e_xy"], rows_n,
-                note="'grey': scikit-image's find_contours on the grey image at the Otsu level (sub-pixel); 'binary': "
-                     "on the binary image at 0.5 (the seed's pixel contour). With the camera at the apex the error is "
-                     "the pixels' alone; with the 0.2 m offset eq. 19's single z0 adds a floor of about 2e-4.")
+                note="'grey': scikit-image's find_contours on the grey image at half the local contrast (sub-pixel); "
+                     "'binary': on the binary image at 0.5 (the seed's pixel contour). With the camera at the apex the "
+                     "error is the pixels' alone; with the 0.2 m offset eq. 19's single z0 adds a floor of 3-5e-4.")
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for off, src, style in ((0.0, "grey", "bo-"), (0.0, "binary", "co--"), (0.2, "grey", "rs-"), (0.2, "binary", "ms--")):
         sel = [r for r in rows_n if r[1] == off and r[2] == src]

@@ -415,7 +415,14 @@ def compare_estimators_with_attitude(model: PairModel, controller: Controller, s
                                      loop: ClosedLoopSettings, attitude: AttitudeLoopSettings, table: AimTable, pose,
                                      estimators, sensor: CameraForceSensor | None = None, target=None, plume=None,
                                      progress: Callable[[float], None] | None = None, extra: dict | None = None):
-    """:func:`simulate_attitude_loop` for each of ``estimators`` (the same case otherwise): a ClosedLoopResult."""
+    """:func:`simulate_attitude_loop` for each of ``estimators`` (the same case otherwise): a ClosedLoopResult.
+
+    Parameters as :func:`simulate_attitude_loop` (``attitude``, the tumble and the detumbling law;
+    ``table``, the exact force table over attitude and distance; ``pose``, the debris at t = 0 in the
+    thruster frame; ``target`` and ``plume`` for its ``exact_check``), with ``estimators`` a sequence of
+    names from :data:`~ionshepherd.mission.onboard.estimator.ESTIMATORS` and ``progress`` called with the
+    fraction done over all runs; ``extra`` is kept in the result.
+    """
     from .loop import ClosedLoopResult
 
     runs: dict[str, Any] = {}

@@ -357,7 +357,29 @@ def simulate_closed_loop(model: PairModel, controller: Controller, settings: Sim
 def compare_estimators(model: PairModel, controller: Controller, settings: SimulationSettings,
                        loop: ClosedLoopSettings, estimators=ESTIMATORS, sensor: CameraForceSensor | None = None,
                        progress: Callable[[float], None] | None = None, extra: dict | None = None) -> ClosedLoopResult:
-    """:func:`simulate_closed_loop` for each of ``estimators`` (the same case otherwise)."""
+    """:func:`simulate_closed_loop` for each of ``estimators`` (the same case otherwise).
+
+    Parameters
+    ----------
+    model, controller, settings
+        The pair (its true beam force a position-dependent field or a constant), the control law and
+        the integration, as for :func:`~ionshepherd.orbit.simulate.simulate`.
+    loop : ClosedLoopSettings
+        Its ``estimator`` is replaced by each name in turn.
+    estimators : sequence of str
+        Names from :data:`~ionshepherd.mission.onboard.estimator.ESTIMATORS`.
+    sensor : CameraForceSensor, optional
+        The camera and pipeline; needed by ``"camera"`` and ``"filtered"``.
+    progress : callable, optional
+        Called with the fraction done (0-1) over all runs.
+    extra : dict, optional
+        Kept in the result (for its report: the photo's size and so on).
+
+    Returns
+    -------
+    ClosedLoopResult
+        One :class:`ClosedLoopRun` per estimator.
+    """
     runs: dict[str, Any] = {}
     m = len(estimators)
     for i, name in enumerate(estimators):
