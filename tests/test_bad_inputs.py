@@ -267,3 +267,35 @@ def test_bad_limit_variable_is_one_line(tmp_path, capsys, monkeypatch):
     assert main(argv) == 2
     line = capsys.readouterr().err.strip()
     assert "\n" not in line and "IONSHEPHERD_MEMORY_LIMIT" in line and "'lots'" in line
+
+
+def test_strings_and_booleans_in_number_lists_are_refused(tmp_path):
+    """TOML lets a list hold "7" or true; numpy would read them as 7.0 and 1.0 (krylov_deg = [0, true, 45]
+    gave the force of [0, 1, 45] deg).  Each is refused with the table, the key and what to write."""
+    from ionshepherd.cli import main as cli
+
+    src = (EXAMPLES / "seed001_cylinder.toml").read_text()
+    for bad in ("[0, true, 45]", '[0, "45", 45]'):
+        p = tmp_path / "bad.toml"
+        p.write_text(src.replace("krylov_deg = [0.0, 45.0, 45.0]", f"krylov_deg = {bad}"))
+        assert f"krylov_deg = {bad}" in p.read_text()
+        assert cli(["force", str(p)]) == 2
+
+
+def test_plot_never_replaces_a_file_that_is_not_a_png(tmp_path, capsys):
+    """--plot with --overwrite may replace an earlier plot, never the scenario itself or another file."""
+    from ionshepherd.cli import main as cli
+
+    scen = tmp_path / "case.toml"
+    scen.write_text((EXAMPLES / "seed001_cylinder.toml").read_text())
+    before = scen.read_bytes()
+    assert cli(["force", str(scen), "--plot", str(scen), "--overwrite"]) == 2
+    assert scen.read_bytes() == before
+    other = tmp_path / "notes.png"
+    other.write_text("my notes")
+    assert cli(["force", str(scen), "--plot", str(other), "--overwrite"]) == 2
+    assert other.read_text() == "my notes"
+    assert "is not a PNG image" in capsys.readouterr().err
+    png = tmp_path / "f.png"
+    assert cli(["force", str(scen), "--plot", str(png)]) == 0
+    assert cli(["force", str(scen), "--plot", str(png), "--overwrite"]) == 0  # an earlier plot may be replaced

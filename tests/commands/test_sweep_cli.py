@@ -69,10 +69,30 @@ def test_bad_sweep_file_names_the_key(tmp_path, capsys):
     assert not (tmp_path / "x").exists()  # nothing written on failure
 
 
-def test_every_case_failing_exits_1(tmp_path, capsys):
+def test_a_misspelt_output_stops_after_the_first_batch(tmp_path, capsys):
+    """An output the result does not have fails every case: the run stops after the first batch with one
+    line naming [sweep] outputs and the likely name (exit 2), and leaves no store behind, so the fixed
+    sweep runs into the same --out."""
     sw = _write(tmp_path, POSES.format(batch=10, step=90).replace('"intercepted_fraction"', '"intercepted_fractoin"'))
-    assert main(["sweep", str(sw), "--workers", "0", "--out", str(tmp_path / "st"), "--no-progress"]) == 1
-    assert "did you mean 'intercepted_fraction'" in capsys.readouterr().err
+    assert main(["sweep", str(sw), "--workers", "0", "--out", str(tmp_path / "st"), "--no-progress"]) == 2
+    last = capsys.readouterr().err.strip().splitlines()[-1]  # after the sweep's own header line
+    assert last.startswith("ionshepherd sweep: error: [sweep] outputs") and "did you mean 'intercepted_fraction'" in last
+    assert not (tmp_path / "st").exists()
+    fixed = _write(tmp_path, POSES.format(batch=10, step=90))
+    assert main(["sweep", str(fixed), "--workers", "0", "--out", str(tmp_path / "st"), "--no-progress"]) == 0
+
+
+def test_a_bad_base_scenario_leaves_no_store(tmp_path, capsys):
+    """A pose-only force sweep reads its base scenario once: a bad value there (here through the sweep's
+    [scenario.beam]) is refused before the store is made, so the fixed sweep needs neither --resume nor a
+    new --out."""
+    text = POSES.format(batch=10, step=90)
+    sw = _write(tmp_path, text.replace("[scenario.target]", "[scenario.beam]\ndensity_m3 = nan\n\n[scenario.target]"))
+    assert main(["sweep", str(sw), "--workers", "0", "--out", str(tmp_path / "st"), "--no-progress"]) == 2
+    assert "density_m3" in capsys.readouterr().err
+    assert not (tmp_path / "st").exists()
+    sw = _write(tmp_path, text)
+    assert main(["sweep", str(sw), "--workers", "0", "--out", str(tmp_path / "st"), "--no-progress"]) == 0
 
 
 def test_local_cluster_equals_serial(tmp_path, capsys):

@@ -4,6 +4,7 @@ independent inertial-frame propagation."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -454,3 +455,23 @@ def test_offsets_beyond_the_linearisation_are_refused_or_stop_the_run():
                    SimulationSettings(duration_s=2 * model.orbit.period_s, initial_offset_m=(x0, 0, 0)))
     assert res.event == "linearisation" and res.event_time_s < model.orbit.period_s
     assert np.linalg.norm(res.states[-1, :3]) == pytest.approx(lmax, rel=1e-9)
+
+
+def test_a_run_stopped_before_any_sample_and_an_overflow_are_one_line_errors_or_results(tmp_path, capsys):
+    """An initial velocity that leaves the linearised model within seconds stops the run (event
+    "linearisation") before the first output sample: a result, with no per-orbit figures (n/a, not NaN,
+    in the text); a beam force that overflows the state is an error naming the integrator (exit 2)."""
+    import ionshepherd
+    from ionshepherd.cli import main
+
+    src = (Path(ionshepherd.__file__).parent / "examples" / "seed000_relative.toml").read_text()
+    p = tmp_path / "fast.toml"
+    assert "initial_velocity_m_s = [0.0, 0.0, 0.0]" in src
+    p.write_text(src.replace("initial_velocity_m_s = [0.0, 0.0, 0.0]", "initial_velocity_m_s = [0, 0, 1000]"))
+    assert main(["simulate", str(p)]) == 0
+    out = capsys.readouterr().out
+    assert "stopped: debris left the linearisation" in out and "n/a (no complete orbit" in out and "nan" not in out
+    p.write_text(src.replace("\n[simulation]\n", "\n[simulation]\nbeam_force_N = [0, 1e300, 0]\n", 1))
+    assert main(["simulate", str(p)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("ionshepherd simulate: error:") and "integrator failed" in err and len(err.splitlines()) == 1

@@ -42,6 +42,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def _per_orbit(values, unit: str) -> str:
+    """Three per-orbit figures, or why there are none (a run shorter than one orbit has no last orbit)."""
+    if not np.all(np.isfinite(values)):
+        return "n/a (no complete orbit: run at least one period)"
+    return ", ".join(f"{v:.6g}" for v in values) + f" {unit}"
+
+
 def _summary(case: SimulationCase, res: SimulationResult) -> str:
     d = case.derived()
     lines = [
@@ -50,8 +57,8 @@ def _summary(case: SimulationCase, res: SimulationResult) -> str:
         f"simulated {res.times_s[-1] / res.period_s:.2f} periods ({len(res.impulse_per_orbit_Ns)} complete), "
         f"{res.nfev} evaluations" + (f"; stopped: debris left the {res.event} at t = {res.event_time_s:.1f} s"
                                       if res.event else ""),
-        "steady amplitude (last period) x, y, z: " + ", ".join(f"{v:.6g}" for v in res.steady_amplitude_m) + " m",
-        "impulse in the last orbit x, y, z:      " + ", ".join(f"{v:.6g}" for v in res.last_orbit_impulse_Ns) + " N s",
+        "steady amplitude (last period) x, y, z: " + _per_orbit(res.steady_amplitude_m, "m"),
+        "impulse in the last orbit x, y, z:      " + _per_orbit(res.last_orbit_impulse_Ns, "N s"),
         f"formulas (eqs. 9, 12): A = {d['formula_amplitude_m']:.6g} m, I_P = {d['formula_impulse_per_orbit_Ns']:.6g} N s",
         f"total impulse {res.total_impulse_Ns:.6g} N s (control {np.sum(res.control_impulse_Ns):.6g}, "
         f"compensation thruster {res.compensation_impulse_Ns:.6g})",

@@ -50,6 +50,21 @@ def _type_name(value: Any) -> str:
     return type(value).__name__
 
 
+def _first_non_number(value):
+    """The first element of a (nested) list that is not an int or a float (a bool, a string, a table), or
+    None; a number alone (not a list) is left to the shape check."""
+    if isinstance(value, (list, tuple)):
+        for v in value:
+            bad = _first_non_number(v) if isinstance(v, (list, tuple)) else (
+                None if isinstance(v, (int, float)) and not isinstance(v, bool) else v)
+            if bad is not None:
+                return bad
+        return None
+    if isinstance(value, bool) or isinstance(value, str) or isinstance(value, dict):
+        return value
+    return None
+
+
 class Section:
     """One table of a scenario, with validating accessors.
 
@@ -214,6 +229,9 @@ class Section:
                 raise self.error(key, "missing", self._shape_text(shape, unit))
             return default
         value = self.data[key]
+        bad = _first_non_number(value)
+        if bad is not None:  # np.asarray would take "7" as 7.0 and true as 1.0
+            raise self.error(key, f"holds {_type_name(bad)} among its numbers", self._shape_text(shape, unit))
         try:
             arr = np.asarray(value, dtype=float)
         except (TypeError, ValueError):

@@ -543,9 +543,12 @@ def integrate_segment(pair: CompiledPair, held, a: float, b: float, state: np.nd
     """One segment from ``a`` to ``b`` (``solve_ivp``'s result, compiled; ``t_eval`` as solve_ivp's)."""
     t_eval = np.ascontiguousarray(t_eval, dtype=float)
     y0 = np.ascontiguousarray(state, dtype=float)
-    ys, _, nfev, status, _, _, _ = _pair_dop853((pair.with_held(held), pair.h0, pair.rho0, pair.H), float(a), y0,
-                                                float(b), float(rtol), np.full(y0.size, float(atol)), t_eval,
-                                                np.zeros(0), np.zeros(0, dtype=np.bool_))
+    try:
+        ys, _, nfev, status, _, _, _ = _pair_dop853((pair.with_held(held), pair.h0, pair.rho0, pair.H), float(a), y0,
+                                                    float(b), float(rtol), np.full(y0.size, float(atol)), t_eval,
+                                                    np.zeros(0), np.zeros(0, dtype=np.bool_))
+    except ZeroDivisionError:  # the state overflowed (compiled code raises where numpy gives inf)
+        return _Solution(t_eval[:0], np.empty((len(state), 0)), 0, -2)
     if status != 0:
         return _Solution(t_eval[:0], np.empty((len(state), 0)), int(nfev), int(status))
     return _Solution(t_eval, ys.T, int(nfev), int(status), float(_peak_distance2(ys)))

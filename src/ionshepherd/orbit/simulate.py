@@ -425,8 +425,9 @@ def simulate(model: PairModel, controller: Controller, settings: SimulationSetti
         if compiled is not None and not events:
             sol = _compiled.integrate_segment(compiled, held, a, b, state, t_eval, settings.rtol, settings.atol)
             if sol.status < 0:  # let SciPy say what went wrong, on the Python right-hand side
-                sol = solve_ivp(core.rhs(held), (a, b), state, method=settings.method, rtol=settings.rtol,
-                                atol=settings.atol, t_eval=t_eval)
+                with np.errstate(all="ignore"):  # the error below says it in one line
+                    sol = solve_ivp(core.rhs(held), (a, b), state, method=settings.method, rtol=settings.rtol,
+                                    atol=settings.atol, t_eval=t_eval)
         else:
             sol = solve_ivp(core.rhs(held), (a, b), state, method=settings.method, rtol=settings.rtol,
                             atol=settings.atol, t_eval=t_eval, events=events or None)
@@ -440,8 +441,8 @@ def simulate(model: PairModel, controller: Controller, settings: SimulationSetti
         if sol.status < 0:
             raise InputError("simulation", f"the integrator failed at t = {sol.t[-1] if len(sol.t) else a:g} s: "
                              f"{sol.message}", "check the scenario values, or loosen rtol/atol")
-        ts.append(sol.t)
-        ys.append(sol.y.T)
+        ts.append(np.asarray(sol.t, dtype=float))
+        ys.append(np.asarray(sol.y, dtype=float).reshape(len(state), -1).T)  # solve_ivp gives [] if no t_eval was reached
         if sol.status == 1:
             for ev, te, ye in zip(used, sol.t_events, sol.y_events):
                 if len(te):

@@ -31,7 +31,7 @@ from .keys import finite_json, format_path, get_path, is_number, parse_key, to_p
 from .spec import COMMANDS, Sweep
 from .store import output_column, output_type, param_column
 
-__all__ = ["evaluate_scenario", "evaluate_batch", "evaluate_batch_table", "rows_to_table", "STATUS_OK", "STATUS_ERROR"]
+__all__ = ["check_base", "output_error", "evaluate_scenario", "evaluate_batch", "evaluate_batch_table", "rows_to_table", "STATUS_OK", "STATUS_ERROR"]
 
 STATUS_OK, STATUS_ERROR = "ok", "error"
 
@@ -99,6 +99,22 @@ def _pose_only(sweep: Sweep) -> bool:
         if len(p.path) > 3:
             return False
     return True
+
+
+def check_base(sweep: Sweep) -> None:
+    """What stops a whole sweep, checked before its store is made: the base scenario of a pose-only
+    force sweep (one read for every case; elsewhere a bad value is a failed case, recorded)."""
+    if _pose_only(sweep):
+        _base_force(sweep)
+
+
+def output_error(n: int, n_failed: int, first_error: str | None) -> IonShepherdError | None:
+    """The error to stop on when every case of a batch failed on the sweep's ``outputs`` (a name the
+    command's result does not have: it would fail every case of the sweep)."""
+    if n and n_failed == n and first_error and "OutputError: " in first_error:
+        return IonShepherdError("[sweep] outputs: " + first_error.split("OutputError: ", 1)[1]
+                                + " (fix: paths into the command's --json result)")
+    return None
 
 
 def _base_force(sweep: Sweep):

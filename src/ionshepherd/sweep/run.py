@@ -23,7 +23,7 @@ from typing import Any, Callable
 from ..errors import IonShepherdError
 from ..io.interrupt import sigterm_as_interrupt as _sigterm_as_interrupt
 from .cases import plan_batches
-from .evaluate import STATUS_OK, error_text, evaluate_batch_table
+from .evaluate import STATUS_OK, check_base, error_text, evaluate_batch_table, output_error
 from .spec import Sweep
 from .store import SweepStore, finish_table
 
@@ -141,8 +141,29 @@ def run_sweep_serial(sweep: Sweep, store, *, resume: bool = False, progress: boo
         return _run_serial(sweep, store, resume=resume, progress=progress, on_batch=on_batch, log=log)
 
 
+#: More local Dask worker processes than this many per CPU are refused (each is a Python process of
+#: 100-200 MB doing CPU-bound work: more than the CPUs only share them).
+MAX_LOCAL_WORKERS_PER_CPU = 4
+
+
+class _OutputStop(Exception):
+    """The first batch failed on the sweep's outputs: stop the run (``error`` says why)."""
+
+    def __init__(self, error: IonShepherdError):
+        super().__init__(str(error))
+        self.error = error
+
+
+def _discard_if_fresh(st: SweepStore, fresh: bool) -> None:
+    """Remove a store this run created and filled only with failed cases of a run that stopped."""
+    if fresh:
+        st.discard()
+
+
 def _run_serial(sweep: Sweep, store, *, resume: bool, progress: bool, on_batch, log) -> SweepReport:
     t0 = time.perf_counter()
+    check_base(sweep)
+    fresh = SweepStore(store).manifest() is None
     st, lock, todo, skipped = _prepare(sweep, store, resume, log)
     batches = plan_batches(todo, sweep.effective_batch_size, 1)
     bar = None
@@ -154,6 +175,11 @@ def _run_serial(sweep: Sweep, store, *, resume: bool, progress: bool, on_batch, 
             lock.refresh()  # still this run's store (refused if another run took it over)
             st.write_batch(table)
             n, nbad, err = _batch_stats(table)
+            stop = output_error(n, nbad, err) if k == 0 else None
+            if stop is not None:
+                lock.release()
+                _discard_if_fresh(st, fresh)
+                raise stop
             written += n
             failed += nbad
             first_err = first_err or err
@@ -201,6 +227,8 @@ def _run_dask(distributed, sweep: Sweep, store, *, scheduler, workers, resume, p
     t0 = time.perf_counter()
     st = SweepStore(store)
     st.check_target(resume=resume)  # before a cluster starts: a wrong --out, or a store another run holds, fails at once
+    check_base(sweep)
+    fresh = st.manifest() is None
     own_cluster = None
     own_client = None
     if client is None:
@@ -214,6 +242,11 @@ def _run_dask(distributed, sweep: Sweep, store, *, scheduler, workers, resume, p
                     "--connect-timeout, or drop --scheduler to run on a local cluster") from None
         else:
             n = workers or os.cpu_count() or 1
+            limit = max(8, MAX_LOCAL_WORKERS_PER_CPU * (os.cpu_count() or 1))
+            if n > limit:
+                raise IonShepherdError(f"--workers {n}: more local worker processes than {limit} ({MAX_LOCAL_WORKERS_PER_CPU} "
+                                       f"per CPU, {os.cpu_count()} CPUs here; fix: --workers {os.cpu_count() or 1}, "
+                                       "or --scheduler for a cluster)")
             # ":0": a free port for the dashboard / HTTP server (several sweeps may share a machine)
             own_cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                                    dashboard_address=":0", silence_logs=logging.ERROR)
@@ -224,6 +257,10 @@ def _run_dask(distributed, sweep: Sweep, store, *, scheduler, workers, resume, p
         try:
             return _submit_and_write(distributed, client, sweep, st, lock, todo, skipped, t0, progress=progress,
                                      on_batch=on_batch, log=log)
+        except _OutputStop as stop:
+            lock.release()
+            _discard_if_fresh(st, fresh)
+            raise stop.error from None
         finally:
             lock.release()
     finally:
@@ -277,6 +314,9 @@ def _submit_and_write(distributed, client, sweep: Sweep, st: SweepStore, lock, t
             fut.release()
             nb += 1
             n, nbad, err = _batch_stats(table)
+            stop = output_error(n, nbad, err) if nb == 1 else None
+            if stop is not None:
+                raise _OutputStop(stop)
             written += n
             failed += nbad
             first_err = first_err or err

@@ -142,6 +142,17 @@ class SweepStore:
             raise
         return lock
 
+    def discard(self) -> None:
+        """Remove the store (its part files, ``_sweep.json``, the output marker, the lock, then the folder
+        if nothing else is in it): for a run that made it and stopped before any usable result."""
+        from ..io.atomic import OUTPUT_MARKER
+
+        for p in [*self.parts(), self.path / self.MANIFEST, self.path / OUTPUT_MARKER, self.path / self.LOCK]:
+            with contextlib.suppress(OSError):
+                p.unlink()
+        with contextlib.suppress(OSError):
+            self.path.rmdir()
+
     def _remove_leftovers(self) -> None:
         """Remove the temporary files of a run that was killed while it wrote (a part file or the manifest
         cut short: ``.part-....parquet.XXXX.tmp``); safe only under the lock, when no other run writes."""

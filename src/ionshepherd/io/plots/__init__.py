@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from ...errors import IonShepherdError
+from ...errors import InputError, IonShepherdError
 from ..atomic import atomic_path
 
 __all__ = ["pyplot", "save_figure", "STYLE", "equal_aspect_3d", "roundoff_ylim"]
@@ -46,8 +46,28 @@ def pyplot() -> Any:
     return plt
 
 
+_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
 def save_figure(fig: Any, path: str | Path, *, dpi: int = 120, overwrite: bool = True) -> Path:
-    """Save a matplotlib figure to PNG atomically and close it."""
+    """Save a matplotlib figure to PNG atomically and close it.
+
+    The name must end in ``.png``, and an existing file is replaced only if it is a PNG itself (a
+    scenario file or any other file given by mistake is never overwritten, ``overwrite`` or not).
+    """
+    p = Path(path)
+    if p.suffix.lower() != ".png":
+        pyplot().close(fig)
+        raise InputError("plot", f"{str(p)!r} does not end in .png", "a file name ending in .png")
+    if overwrite and p.is_file():
+        try:
+            with open(p, "rb") as fh:
+                head = fh.read(8)
+        except OSError:
+            head = b""
+        if head != _PNG_SIGNATURE:
+            pyplot().close(fig)
+            raise InputError("plot", f"{str(p)!r} exists and is not a PNG image", "another file name; it is not replaced")
     with atomic_path(path, overwrite=overwrite) as tmp:
         fig.savefig(tmp, dpi=dpi, format="png", bbox_inches="tight")
     pyplot().close(fig)

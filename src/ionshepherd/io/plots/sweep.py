@@ -55,8 +55,14 @@ def quantity_values(df, name: str) -> np.ndarray:
     def pick(v):
         if v is None or (isinstance(v, float) and math.isnan(v)):
             return math.nan
-        for k in idx:
-            v = v[k]
+        for depth, k in enumerate(idx):
+            try:
+                v = v[k]
+            except (IndexError, TypeError, KeyError):
+                size = len(v) if hasattr(v, "__len__") else 0
+                where = base + "".join(f"[{j}]" for j in idx[:depth])
+                fix = f"an index from 0 to {size - 1}" if size else "fewer indices"
+                raise IonShepherdError(f"--quantity {name}: {where} has {size} component(s) (fix: {fix})") from None
         return math.nan if v is None else float(v)
 
     return np.array([pick(v) for v in df[base]], dtype=float)
