@@ -24,6 +24,7 @@ force from that photo (seed 001, eqs. 15-19) and compares it with the true force
 
 from __future__ import annotations
 
+import math
 import os
 import warnings
 from dataclasses import dataclass, field, replace
@@ -254,9 +255,20 @@ def run_camera(case, *, noise_seed: int | None = None) -> CameraRun:
 
 def run_budget(case):
     """Seed 000's compensator, thruster and out-of-plane budgets: :func:`~ionshepherd.mission.budget.compute_budget`."""
+    import numpy as np
+
     from .mission.budget import compute_budget
 
-    return compute_budget(case)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # judged below, in one line
+        res = compute_budget(case)
+    d = res.as_dict()
+    for group in ("impulse_Ns", "propellant_kg"):
+        for name, v in (d.get(group) or {}).items():
+            if v is None or not math.isfinite(v):
+                raise IonShepherdError(f"budget: the {group} {name.replace('_', ' ')} is not finite: a mass, area, "
+                                       "thrust, Isp or descent rate of the scenario is far outside a spacecraft's "
+                                       "(fix: check the [shepherd], [debris], [orbit] and [atmosphere] values)")
+    return res
 
 
 def run_simulate(case, *, series: bool = False, progress: Callable[[float], None] | None = None) -> SimulationRun:

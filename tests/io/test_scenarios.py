@@ -200,3 +200,21 @@ def test_a_list_of_names_from_a_table():
             t.names(key, choices)
         text = str(e.value)
         assert "case.toml" in text and "[estimator]" in text and key in text and "'nominal'" in text
+
+
+def test_an_inertia_must_be_a_real_bodys():
+    """``Section.inertia``: principal moments or a symmetric positive-definite matrix whose principal
+    moments meet the triangle inequality (I1 + I2 >= I3 holds for every mass distribution: the thin
+    plate's I_z = I_x + I_y is the limit, accepted)."""
+    from ionshepherd.io.scenario import Section
+
+    t = Section({"ok": [1.0, 2.0, 3.0], "plate": [1.0, 1.0, 2.0], "rod_like": [1, 1, 100],
+                 "matrix": [[2.0, 0.1, 0.0], [0.1, 2.0, 0.0], [0.0, 0.0, 3.0]],
+                 "skew": [[2.0, 0.5, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 3.0]],
+                 "indefinite": [[1.0, 2.0, 0.0], [2.0, 1.0, 0.0], [0.0, 0.0, 1.0]]}, "tumbling", "case.toml")
+    np.testing.assert_array_equal(t.inertia("ok"), [1.0, 2.0, 3.0])
+    np.testing.assert_array_equal(t.inertia("plate"), [1.0, 1.0, 2.0])
+    assert t.inertia("matrix").shape == (3, 3)
+    for key, why in (("rod_like", "no body has"), ("skew", "not symmetric"), ("indefinite", "positive definite")):
+        with pytest.raises(ScenarioError, match=why):
+            t.inertia(key)

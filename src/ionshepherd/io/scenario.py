@@ -248,6 +248,26 @@ class Section:
             raise self.error(key, "contains a negative value", "numbers >= 0")
         return arr
 
+    def inertia(self, key: str) -> np.ndarray:
+        """A body's inertia, kg m^2: three principal moments ``[Ixx, Iyy, Izz]`` (returned as they are, (3,))
+        or a 3 x 3 matrix ((3, 3)), symmetric and positive definite, its principal moments meeting the
+        triangle inequality (I1 + I2 >= I3: a real mass distribution; to 1e-9 of the largest)."""
+        v = self.raw(key)
+        principal = isinstance(v, list) and bool(v) and not isinstance(v[0], list)
+        if principal:
+            I = np.diag(self.array(key, shape=(3,), unit="kg m^2", positive=True))
+        else:
+            I = self.array(key, shape=(3, 3), unit="kg m^2")
+            if not np.allclose(I, I.T, rtol=1e-9, atol=1e-12 * float(np.abs(I).max())):
+                raise self.error(key, "is not symmetric", "a symmetric 3 x 3 inertia matrix, kg m^2")
+        moments = np.linalg.eigvalsh(0.5 * (I + I.T))
+        if moments[0] <= 0:
+            raise self.error(key, "is not positive definite", "positive principal moments, kg m^2")
+        if moments[0] + moments[1] < moments[2] * (1 - 1e-9):
+            raise self.error(key, f"has principal moments {[float(f'{m:.6g}') for m in moments]}, which no body has "
+                             "(the two smaller sum to less than the largest)", "moments with I1 + I2 >= I3, kg m^2")
+        return np.diag(I).copy() if principal else I
+
     @staticmethod
     def _shape_text(shape, unit) -> str:
         u = f" in {unit}" if unit else ""

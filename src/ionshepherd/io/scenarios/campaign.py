@@ -266,6 +266,12 @@ def read_campaign(sc: Scenario) -> CampaignScenario:
     d = float(np.linalg.norm(nominal))
     if d == 0:
         raise t.error("nominal_position_m", "is [0, 0, 0]", "the debris' position relative to the shepherd, m")
+    from ...orbit.simulate import MAX_LINEARISATION_SCALE
+
+    d_max = MAX_LINEARISATION_SCALE * (R + 100e3)  # the pair's relative motion is seed 000's linearised one
+    if d > d_max:
+        raise t.error("nominal_position_m", f"|L_n| = {d:.6g} m is beyond the linearised relative motion's "
+                      f"{MAX_LINEARISATION_SCALE:g} of the orbit radius", f"a separation below {d_max:.6g} m")
     has_target = "target" in sc
     if has_target and "beam_efficiency" in t:
         raise t.error("beam_efficiency", "is computed from [beam] and [target] when a [target] is given",
@@ -319,10 +325,7 @@ def read_campaign(sc: Scenario) -> CampaignScenario:
             raise t.error(key if key in CAMPAIGN_KEYS else "force_table_distances_m", getattr(exc, "problem", str(exc)),
                           getattr(exc, "fix", None)) from None
         if "debris_inertia_kg_m2" in t:
-            v = t.raw("debris_inertia_kg_m2")
-            inertia = (t.array("debris_inertia_kg_m2", shape=(3,), unit="kg m^2", positive=True)
-                       if isinstance(v, list) and v and not isinstance(v[0], list)
-                       else t.array("debris_inertia_kg_m2", shape=(3, 3), unit="kg m^2"))
+            inertia = t.inertia("debris_inertia_kg_m2")
         elif comp is not None:  # the parts' own mass properties (inertia about the combined centre of mass)
             inertia = np.asarray(comp.mass.inertia_kg_m2, dtype=float)
         elif attitude == "free":

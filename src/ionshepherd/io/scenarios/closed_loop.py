@@ -214,10 +214,7 @@ def _read_tumbling(sc: Scenario, pair, estimators) -> tuple:
     if fld.plume.model != "conical":
         raise sc.table("beam").error("model", "the attitude loop's force table uses the conical plume", "model = 'conical'")
     if "inertia_kg_m2" in t:
-        v = t.raw("inertia_kg_m2")
-        inertia = (t.array("inertia_kg_m2", shape=(3,), unit="kg m^2", positive=True)
-                   if isinstance(v, list) and v and not isinstance(v[0], list)
-                   else t.array("inertia_kg_m2", shape=(3, 3), unit="kg m^2"))
+        inertia = t.inertia("inertia_kg_m2")
     else:
         from ...mission.campaign import solid_inertia_kg_m2
 
@@ -265,10 +262,7 @@ def read_detumbling(sc: Scenario) -> DetumblingCase:
     comp = compound_from_table(tt, tt.str("name", "compound")) if tt.raw("shape", None) == "compound" else None
     target = comp.target if comp is not None else target_from_table(tt)
     if "inertia_kg_m2" in t:
-        v = t.raw("inertia_kg_m2")
-        inertia = (t.array("inertia_kg_m2", shape=(3,), unit="kg m^2", positive=True)
-                   if isinstance(v, list) and v and not isinstance(v[0], list)
-                   else t.array("inertia_kg_m2", shape=(3, 3), unit="kg m^2"))
+        inertia = t.inertia("inertia_kg_m2")
     elif comp is not None:
         inertia = np.asarray(comp.mass.inertia_kg_m2, dtype=float)
     else:

@@ -225,7 +225,7 @@ def read_pair_simulation(sc: Scenario) -> SimulationCase:
         initial_velocity_m_s=t.array("initial_velocity_m_s", np.zeros(3), shape=(3,), unit="m/s"),
         initial_true_anomaly_rad=math.radians(t.float("initial_true_anomaly_deg", 0.0, unit="deg")),
         rtol=t.float("rtol", 1e-9, positive=True, max=1e-2),
-        atol=t.float("atol", 1e-10, unit="m, m/s", positive=True),
+        atol=t.float("atol", 1e-10, unit="m, m/s", positive=True, max=1e-3),  # a millimetre: the station keeping is at centimetres
         samples_per_period=spp,
         box_half_size_m=None if box is None else tuple(box),
         beam_half_angle_rad=None if half is None else math.radians(half),

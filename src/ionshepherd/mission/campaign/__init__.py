@@ -82,7 +82,7 @@ from ...orbit.kepler import edelbaum_delta_v_m_s
 from .averaged import averaged_rates, mean_beam_force_per_thrust
 from .case import (ACCUMULATORS, COMPLETE_STATUSES, GRAVITY_MODELS, IN_PLANE_CONTROLLERS, MODES,
                    PROPELLANT_WARNING_FRACTION, STATUS_MAX_DURATION, STATUS_NOT_ELLIPTIC, STATUS_RISING,
-                   STATUS_TANK_EMPTY, CampaignCase, propellant_used_kg, shepherd_mass_kg, solid_inertia_kg_m2,
+                   STATUS_MASS_SPENT, STATUS_TANK_EMPTY, CampaignCase, propellant_used_kg, shepherd_mass_kg, solid_inertia_kg_m2,
                    with_changes)
 from .estimate import ESTIMATORS, CampaignEstimator, EstimatorComparison, compare_campaign_estimators
 from .integrate import run_campaign, run_windows, segment_atmosphere
@@ -112,6 +112,7 @@ __all__ = [
     "STATUS_NOT_ELLIPTIC",
     "STATUS_RISING",
     "STATUS_TANK_EMPTY",
+    "STATUS_MASS_SPENT",
     "GRAVITY_MODELS",
     "shepherd_mass_kg",
     "propellant_used_kg",

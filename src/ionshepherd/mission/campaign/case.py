@@ -20,7 +20,7 @@ from .estimate import CampaignEstimator
 
 __all__ = ["MODES", "IN_PLANE_CONTROLLERS", "GRAVITY_MODELS", "ACCUMULATORS", "CampaignCase", "with_changes",
            "solid_inertia_kg_m2", "PROPELLANT_WARNING_FRACTION", "STATUS_MAX_DURATION", "COMPLETE_STATUSES",
-           "STATUS_NOT_ELLIPTIC", "STATUS_RISING", "STATUS_TANK_EMPTY"]
+           "STATUS_NOT_ELLIPTIC", "STATUS_RISING", "STATUS_TANK_EMPTY", "STATUS_MASS_SPENT"]
 
 MODES = ("averaged", "resolved")
 IN_PLANE_CONTROLLERS = ("binomial", "lqr", "none")
@@ -283,6 +283,11 @@ class CampaignCase:
         return (J2_EARTH, J3_EARTH, J4_EARTH)
 
     @property
+    def tank_status(self) -> str:
+        """The status of a campaign that ran out of :attr:`tank_kg`."""
+        return STATUS_TANK_EMPTY if math.isfinite(self.propellant_kg) else STATUS_MASS_SPENT
+
+    @property
     def tank_kg(self) -> float:
         """Propellant the shepherd can burn, kg: :attr:`propellant_kg`, or its whole mass when unlimited."""
         return float(min(self.propellant_kg, self.budget.shepherd.mass_kg))
@@ -323,6 +328,10 @@ STATUS_NOT_ELLIPTIC = "stopped: the debris' orbit is no longer elliptic (e >= 1)
 STATUS_RISING = "stopped: the altitude rose above the start (the beam does not brake the debris)"
 #: Status of a campaign whose shepherd burnt all its propellant (``propellant_kg``) before the end.
 STATUS_TANK_EMPTY = "stopped: the shepherd's tank is empty (propellant_kg spent) before the end altitude"
+#: Without ``propellant_kg`` the tank is the shepherd's whole mass: burnt before the end altitude, the
+#: beam is not lowering the orbit as it should (a beam across the track, a target out of the beam).
+STATUS_MASS_SPENT = ("stopped: the shepherd burnt its whole mass before the end altitude (no propellant_kg "
+                     "given): the beam does not lower the orbit here; check nominal_position_m and the target")
 #: How far above its start the altitude may rise (osculating oscillations) before the campaign stops, m.
 _RISE_TOLERANCE_M = 1000.0
 

@@ -16,7 +16,7 @@ from scipy.integrate import solve_ivp
 from ...errors import InputError
 from .averaged import _averaged_model, _mean_efficiency, _NotElliptic
 from .case import (_NA, _RISE_TOLERANCE_M, COMPLETE_STATUSES, MODES, STATUS_MAX_DURATION, STATUS_NOT_ELLIPTIC,
-                   STATUS_RISING, STATUS_TANK_EMPTY, CampaignCase, propellant_used_kg, shepherd_mass_kg)
+                   STATUS_RISING, CampaignCase, propellant_used_kg, shepherd_mass_kg)
 from .resolved import _gains, _resolved_rhs, _resolved_samples, event_parameters, segment_events
 from .result import CampaignResult, WindowComparison, _stack_history
 from .state import CampaignState, _history_row, _osc_altitude, initial_state
@@ -105,7 +105,7 @@ def _segment(case: CampaignCase, mode: str, t0: float, y0: np.ndarray, t1: float
                                                  case.averaged_step_s, lambda y: y[0] - a_end, ev_tank)
         except _NotElliptic:
             return t0, np.asarray(y0, dtype=float).copy(), STATUS_NOT_ELLIPTIC, None, 0
-        return t_end, y_end, {0: "final altitude reached", 1: STATUS_TANK_EMPTY}.get(hit), None, nf
+        return t_end, y_end, {0: "final altitude reached", 1: case.tank_status}.get(hit), None, nf
     # resolved
     h0, _ = _osc_altitude(case, y0)
     w0, inplane = _gains(case, h0, atmosphere=atm, shepherd_mass_kg=shepherd_mass_kg(case, y0[-_NA:]))
@@ -115,7 +115,7 @@ def _segment(case: CampaignCase, mode: str, t0: float, y0: np.ndarray, t1: float
         y0[12:16] /= np.linalg.norm(y0[12:16])
     used = [True, case.min_distance_m > 0, math.isfinite(case.max_distance_m), True]
     names = ["final altitude reached", f"stopped: distance below min_distance_m = {case.min_distance_m:g} m",
-             f"stopped: distance above max_distance_m = {case.max_distance_m:g} m", STATUS_TANK_EMPTY]
+             f"stopped: distance above max_distance_m = {case.max_distance_m:g} m", case.tank_status]
     n = max(int(math.ceil((t1 - t0) / case.sample_s)), 2)
     t_eval = np.linspace(t0, t1, n + 1)
     atol = np.full(len(y0), 1e-6)
