@@ -299,3 +299,20 @@ def test_plot_never_replaces_a_file_that_is_not_a_png(tmp_path, capsys):
     png = tmp_path / "f.png"
     assert cli(["force", str(scen), "--plot", str(png)]) == 0
     assert cli(["force", str(scen), "--plot", str(png), "--overwrite"]) == 0  # an earlier plot may be replaced
+
+
+@pytest.mark.parametrize("line,new,key", [
+    ("sample_s = 20.0", "sample_s = 1e-6", "sample_s"),                   # 1e9 samples: TB of memory
+    ("table_step_deg = 5.0", "table_step_deg = 0.001", "table_step_deg"),   # 6e10 table nodes
+    ("update_interval_s = 10.0", "update_interval_s = 1e-9", "update_interval_s"),  # 1e12 integration segments
+])
+def test_detumbling_sizes_are_refused_before_the_run(tmp_path, capsys, line, new, key):
+    """A detumbling input that would take terabytes or years is refused in one line naming the key,
+    before any table or sample is made (each ran or allocated without end before)."""
+    src = (EXAMPLES / "detumbling.toml").read_text()
+    assert line in src
+    p = tmp_path / "d.toml"
+    p.write_text(src.replace(line, new))
+    assert main(["simulate", str(p)]) == 2
+    err = capsys.readouterr().err
+    assert f"[detumbling] {key}" in err and len(err.strip().splitlines()) == 1

@@ -131,9 +131,10 @@ def render_settings_from_table(t: Section) -> RenderSettings:
     for key in ("ambient", "diffuse", "background"):
         if key in t:
             opts[key] = t.float(key, min=0.0, max=1.0)
-    for key in ("blur_sigma_px", "noise_sigma"):
-        if key in t:
-            opts[key] = t.float(key, nonnegative=True)
+    if "blur_sigma_px" in t:  # wider than 100 px the photo is a grey haze (and the filter's cost grows with it)
+        opts["blur_sigma_px"] = t.float("blur_sigma_px", nonnegative=True, max=100.0)
+    if "noise_sigma" in t:
+        opts["noise_sigma"] = t.float("noise_sigma", nonnegative=True, max=10.0)
     if "seed" in t:
         opts["seed"] = t.int("seed", min=0)
     if "engine" in t:

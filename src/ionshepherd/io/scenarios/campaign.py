@@ -393,7 +393,7 @@ def read_campaign(sc: Scenario) -> CampaignScenario:
             max_distance_m=max_d,
             max_pointing_rad=None if pt is None else math.radians(pt),
             segment_s=t.float("segment_days", 1.0, unit="days", positive=True, max=100.0) * 86400.0,
-            averaged_step_s=t.float("averaged_step_days", 1.0, unit="days", positive=True, max=10.0) * 86400.0,
+            averaged_step_s=t.float("averaged_step_days", 1.0, unit="days", min=1e-3, max=10.0) * 86400.0,
             max_duration_s=t.float("max_duration_days", 7305.0, unit="days", positive=True) * 86400.0,
             rtol=t.float("rtol", 1e-9, positive=True, max=1e-4),
             sample_s=t.float("sample_s", 120.0, unit="s", positive=True),

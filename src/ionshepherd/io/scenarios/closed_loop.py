@@ -31,6 +31,7 @@ from ...mission.onboard import (
     compare_estimators_with_attitude,
 )
 from ...mission.onboard.attitude_loop import AIMS
+from .. import sizes
 from ..scenario import Scenario
 from .beam import compound_from_table, plume_from_table, target_from_table
 from .camera import camera_from_table, render_settings_from_table
@@ -161,6 +162,11 @@ class DetumblingCase:
         return DetumblingRun(self, out, series)
 
 
+#: The detumbling law's tilt updates in a run are each an integration segment (about 0.1-1 ms of Python
+#: around the integrator): beyond a million a run would take hours for no resolution it needs.
+MAX_TILT_UPDATES = 1e6
+
+
 def read_closed_loop(sc: Scenario, pair) -> ClosedLoopCase:
     """``[estimator]`` (+ ``[camera]``, ``[render]``) on top of the pair's :class:`~.simulation.SimulationCase`."""
     t = sc.table("estimator")
@@ -226,6 +232,8 @@ def _read_tumbling(sc: Scenario, pair, estimators) -> tuple:
     step = t.float("table_step_deg", 5.0, unit="deg", positive=True, max=30.0)
     if abs(180.0 / step - round(180.0 / step)) > 1e-9:
         raise t.error("table_step_deg", f"got {step:g}", "a step dividing 180 deg (5, 10, 15, 20, 30)")
+    sizes.check(t, "table_step_deg", sizes.force_table_estimate(3, step, len(fld.target.vertices_m)),
+                "a coarser table_step_deg (5 deg is the default)")
     d = float(np.linalg.norm(fld.pose.position_m))
     depth = t.float("table_depth_m", 0.5, unit="m", positive=True, max=0.5 * d)
     det = t.bool("detumbling", False)
@@ -286,6 +294,8 @@ def read_detumbling(sc: Scenario) -> DetumblingCase:
     step = t.float("table_step_deg", 10.0, unit="deg", positive=True, max=30.0)
     if abs(180.0 / step - round(180.0 / step)) > 1e-9:
         raise t.error("table_step_deg", f"got {step:g}", "a step dividing 180 deg (5, 10, 15, 20, 30)")
+    sizes.check(t, "table_step_deg", sizes.force_table_estimate(1, step, len(target.vertices_m)),
+                "a coarser table_step_deg (10 deg is the default; 5 deg converges the cylinder to 1 %)")
     try:  # the table's grid and distance, checked now (the table itself is built on first use)
         ForceTableSpec(target, plume, (d,), step_deg=step)
     except (InputError, ValueError) as exc:
@@ -305,4 +315,12 @@ def read_detumbling(sc: Scenario) -> DetumblingCase:
             update_interval_s=t.float("update_interval_s", 10.0, unit="s", nonnegative=True))
     except InputError as exc:
         raise t.error(exc.field if exc.field in DETUMBLING_KEYS else "duration_s", exc.problem, exc.fix) from None
+    n = settings.duration_s / settings.sample_s
+    sizes.check(t, "sample_s", sizes.Estimate(n, "samples", n * sizes.BYTES_PER["resolved_sample"] * 3),
+                f"sample_s >= {settings.duration_s / 1e6:.3g} s (a million samples), or a shorter duration_s")
+    if settings.update_interval_s > 0 and settings.duration_s / settings.update_interval_s > MAX_TILT_UPDATES:
+        raise t.error("update_interval_s", f"{settings.duration_s / settings.update_interval_s:.3g} tilt updates over "
+                      f"duration_s = {settings.duration_s:g} s", f"update_interval_s >= "
+                      f"{settings.duration_s / MAX_TILT_UPDATES:.3g} s (at most {MAX_TILT_UPDATES:.0e} updates, "
+                      "each an integration segment), or 0 for the continuous law")
     return DetumblingCase(target, plume, inertia, settings, tuple(laws), d, step, contour)
