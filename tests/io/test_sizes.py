@@ -142,7 +142,7 @@ def test_render_estimate_is_honest(examples_dir):
 # --- the Python API refuses absurd sizes itself (InputError naming the argument) -----------------
 @pytest.mark.parametrize("call, field", [
     (lambda: targets.cylinder(1.0, 1.0, 10**30), "segments"),
-    (lambda: targets.cylinder(1.0, 1.0, 2**24 + 1), "segments"),
+    (lambda: targets.cylinder(1.0, 1.0, 2**16 + 1), "segments"),
     (lambda: targets.cylinder(1.0, 1e200, 64), "diameter_m"),
     (lambda: targets.cylinder(1e-300, 1.0, 64), "length_m"),
     (lambda: targets.sphere(1.0, 11), "subdivisions"),

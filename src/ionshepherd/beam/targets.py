@@ -175,8 +175,9 @@ def _moved_meta(meta: dict, shift_m: np.ndarray, factor: float) -> dict:
 #: Range of a primitive's dimensions, m: beyond it the face areas (squares of the lengths) under- or
 #: overflow, or the target is no debris (1000 km).
 SIZE_RANGE_M = (1e-9, 1e6)
-#: Most segments of a cylinder or frustum (4 faces each): 2^24 segments are ~37 GB of force arrays.
-MAX_SEGMENTS = 2**24
+#: Most segments of a cylinder or frustum (4 faces each): 65,536 (a faceting error of 2e-10; 2 million
+#: took minutes and 3 GB before the size budget judged them).  The exact outline needs none.
+MAX_SEGMENTS = 2**16
 #: Most subdivisions of an icosphere (20 x 4^n faces: 10 gives 21 million faces).
 MAX_SUBDIVISIONS = 10
 

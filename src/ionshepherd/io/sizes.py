@@ -43,8 +43,9 @@ FALLBACK_LIMIT_BYTES = 4 * 2**30
 BYTES_PER = {
     # compute_budget, air_velocity = "exact", node-sum: 1370 B/node at 3e4 and 3e5 nodes (seed: 354 B)
     "budget_node": 1500.0,
-    # simulate --json with the series: 1856 B/sample at 4e4 samples, 2301 at 4e3
-    "simulation_sample": 2000.0,
+    # simulate --json with the series: 1856 B/sample at 4e4 samples, 2301 at 4e3; the peak of the
+    # whole command (result, JSON text) 4.7 kB/sample at 5e5 samples (2.35 GB)
+    "simulation_sample": 5000.0,
     # zero-order hold: one bound (a float) and one held force (a tuple of 3) per segment, counted
     "hold_segment": 400.0,
     # render 1024^2 -> 2048^2 px: 68 B/px slope; 150 keeps the ray engine's per-ray buffers
@@ -115,10 +116,13 @@ def memory_limit_bytes() -> int:
     env = os.environ.get(ENV_VAR)
     if env is not None and env.strip():
         try:
-            return parse_size(env)
+            n = parse_size(env)
         except ValueError:
             raise InputError(ENV_VAR, f"got {env!r}",
                              "a size in bytes, or with a suffix such as 8G, 512M or 16GiB") from None
+        if n < 10**6:  # below a megabyte nothing runs; "1e-3" is a slip, not a limit
+            raise InputError(ENV_VAR, f"got {env!r} ({n} bytes)", "a size of a megabyte or more, such as 8G or 512M")
+        return n
     try:
         total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
     except (AttributeError, ValueError, OSError):

@@ -85,7 +85,7 @@ def camera_from_table(t: Section) -> CameraSettings:
         if z0 <= 0:
             raise t.error("center_of_mass_m", f"has z = {z0!r} m", "a centre of mass in front of the thruster (z > 0), m")
     if z0 is not None and z0 <= offset[2]:
-        raise t.error("z0_m", f"{z0!r} m is not beyond the camera (offset_m z = {offset[2]!r} m)",
+        raise t.error("z0_m", f"{z0:g} m is not beyond the camera (offset_m z = {float(offset[2]):g} m)",
                       "the distance from the cone apex to the target's centre of mass along the beam")
     thr = t.raw("threshold", "local")
     if isinstance(thr, str):

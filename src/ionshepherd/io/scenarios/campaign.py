@@ -295,6 +295,9 @@ def read_campaign(sc: Scenario) -> CampaignScenario:
         k = t.array("initial_krylov_deg", np.zeros(3), shape=(3,), unit="deg")
         A = krylov_matrices(np.radians(k)[None], conv)[0]
     rate = np.radians(t.array("initial_rate_deg_s", np.zeros(3), shape=(3,), unit="deg/s"))
+    if np.degrees(np.linalg.norm(rate)) > 360.0:
+        raise t.error("initial_rate_deg_s", f"|w| = {np.degrees(np.linalg.norm(rate)):g} deg/s",
+                      "at most 360 deg/s (debris tumbles at up to a few tens of deg/s)")
     if has_target:
         plume, _ = plume_from_table(sc.table("beam"))
         if plume.model != "conical":

@@ -162,6 +162,9 @@ class DetumblingCase:
         return DetumblingRun(self, out, series)
 
 
+#: The fastest tumble accepted, deg/s (measured debris: up to ~30 deg/s; a rate of 1e9 deg/s made the
+#: attitude integration run without end).
+MAX_TUMBLE_DEG_S = 360.0
 #: The detumbling law's tilt updates in a run are each an integration segment (about 0.1-1 ms of Python
 #: around the integrator): beyond a million a run would take hours for no resolution it needs.
 MAX_TILT_UPDATES = 1e6
@@ -229,6 +232,9 @@ def _read_tumbling(sc: Scenario, pair, estimators) -> tuple:
         except InputError as exc:
             raise t.error("inertia_kg_m2", exc.problem, "inertia_kg_m2 = [Ixx, Iyy, Izz] (kg m^2)") from None
     rate = t.array("initial_rate_deg_s", np.array([0.0, 1.0, 0.0]), shape=(3,), unit="deg/s")
+    if np.linalg.norm(rate) > MAX_TUMBLE_DEG_S:
+        raise t.error("initial_rate_deg_s", f"|w| = {np.linalg.norm(rate):g} deg/s", f"at most {MAX_TUMBLE_DEG_S:g} deg/s "
+                      "(debris tumbles at up to a few tens of deg/s; the beam's torque cannot act on faster)")
     step = t.float("table_step_deg", 5.0, unit="deg", positive=True, max=30.0)
     if abs(180.0 / step - round(180.0 / step)) > 1e-9:
         raise t.error("table_step_deg", f"got {step:g}", "a step dividing 180 deg (5, 10, 15, 20, 30)")
@@ -287,6 +293,9 @@ def read_detumbling(sc: Scenario) -> DetumblingCase:
     laws = t.names("laws", DETUMBLING_LAWS, ["offset", "centre"])
     d = t.float("distance_m", 10.0, unit="m", positive=True)
     rate = t.array("initial_rate_deg_s", np.array([0.0, 1.0, 0.0]), shape=(3,), unit="deg/s")
+    if np.linalg.norm(rate) > MAX_TUMBLE_DEG_S:
+        raise t.error("initial_rate_deg_s", f"|w| = {np.linalg.norm(rate):g} deg/s", f"at most {MAX_TUMBLE_DEG_S:g} deg/s "
+                      "(debris tumbles at up to a few tens of deg/s; the beam's torque cannot act on faster)")
     target_rate = t.float("target_rate_deg_s", 0.05, unit="deg/s", positive=True)
     if not np.linalg.norm(rate) > target_rate:
         raise t.error("initial_rate_deg_s", f"|w| = {np.linalg.norm(rate):g} deg/s is not above target_rate_deg_s",

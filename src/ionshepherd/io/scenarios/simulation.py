@@ -175,10 +175,10 @@ def read_pair_simulation(sc: Scenario) -> SimulationCase:
     phi = float(budget.phi_m_s2(rho, a, shepherd.ballistic_coefficient_m2_kg, debris.ballistic_coefficient_m2_kg,
                                 bc.inclination_rad, constants=bc.constants, air_velocity=bc.air_velocity))
     if "omega0_rad_s" in t:
-        w0 = t.float("omega0_rad_s", unit="rad/s", positive=True)
+        w0 = t.float("omega0_rad_s", unit="rad/s", positive=True, max=1.0)  # a 1 s time constant: beyond, stiff
     else:
         w0 = float(budget.choose_omega0(phi, om, bc.max_amplitude_m, bc.damping_time_periods).omega0_rad_s)
-    w_in = t.float("inplane_omega0_rad_s", w0, unit="rad/s", positive=True)
+    w_in = t.float("inplane_omega0_rad_s", w0, unit="rad/s", positive=True, max=1.0)
     nominal = t.array("nominal_position_m", np.array([0.0, -20.0, 0.0]), shape=(3,), unit="m")
     if np.linalg.norm(nominal) == 0:
         raise t.error("nominal_position_m", "is [0, 0, 0]", "the debris' nominal position, away from the shepherd")
