@@ -79,12 +79,20 @@ def sky_level(grey: np.ndarray) -> tuple[float, float]:
     """The sky's grey level and its noise (median and 1.4826 x the median absolute deviation, robust to
     the target's pixels while they are a minority) from the image's one-pixel frame, the sky around a
     target in view; from the pixels below Otsu's level when the target covers 30 % of the frame or more."""
+    from skimage.filters import threshold_otsu
+
     g = np.asarray(grey, dtype=float)
-    level = threshold_level(g, "otsu")
+    _check_not_uniform(g)
+    level = float(threshold_otsu(g))  # a split between sky and target is all this needs (not the plateau's middle)
     frame = np.concatenate([g[0], g[-1], g[1:-1, 0], g[1:-1, -1]])
     sky = frame if np.count_nonzero(frame < level) >= 0.7 * frame.size else g[g < level]
     b = float(np.median(sky))
     return b, 1.4826 * float(np.median(np.abs(sky - b)))
+
+
+#: The last image :func:`local_contrast` normalised, by its bytes' digest: the pipeline often contours
+#: one photo twice (the grey and the binary contour, corrected and not).
+_LAST: dict = {}
 
 
 def local_contrast(grey: np.ndarray) -> np.ndarray:
@@ -99,7 +107,24 @@ def local_contrast(grey: np.ndarray) -> np.ndarray:
     :data:`HALF_CONTRAST_DEPTH_PX` pixels inside half contrast (past a blur).
     On a photo whose faces have one level this is Otsu's half contrast; on one with a bright and a
     grey face each edge is cut at half its own contrast.
+
+    The same photo again (equal bytes) gets the same read-only array back from a one-photo memory.
     """
+    import hashlib
+
+    g = np.ascontiguousarray(grey, dtype=float)
+    key = (g.shape, hashlib.blake2b(g.view(np.uint8), digest_size=16).digest())
+    hit = _LAST.get(key)
+    if hit is None:
+        hit = _local_contrast(g)
+        hit.flags.writeable = False
+        _LAST.clear()
+        _LAST[key] = hit
+    return hit
+
+
+def _local_contrast(grey: np.ndarray) -> np.ndarray:
+    """:func:`local_contrast` without its memory."""
     from scipy import ndimage
 
     g = np.asarray(grey, dtype=float)
