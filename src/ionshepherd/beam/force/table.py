@@ -122,10 +122,31 @@ class ForceTable:
         16 times faster from Python: the detumbling and attitude loops call it at every evaluation), else
         in Python (``IONSHEPHERD_COMPILED=0`` too).
         """
+        fn = self.__dict__.get("_lookup1")
+        if fn is None:
+            fn = self._bind_lookup1()
+        return fn(ux, uy, uz, d)
+
+    def _bind_lookup1(self):
+        """:meth:`lookup1`'s kernel with this table's arrays bound (once: the loops call it millions of times)."""
         kernel = _compiled_lookup1()
         if kernel is not None:
-            return kernel(float(ux), float(uy), float(uz), float(d), self._coef_c, self._d_array, self._dt, self._dp)
-        return lookup1_kernel(ux, uy, uz, d, self._rows, self._d, self._dt, self._dp)
+            c, da, dt, dp = self._coef_c, self._d_array, self._dt, self._dp
+
+            def fn(ux, uy, uz, d):
+                return kernel(float(ux), float(uy), float(uz), float(d), c, da, dt, dp)
+        else:
+            rows, dd, dt, dp = self._rows, self._d, self._dt, self._dp
+
+            def fn(ux, uy, uz, d):
+                return lookup1_kernel(ux, uy, uz, d, rows, dd, dt, dp)
+        self.__dict__["_lookup1"] = fn
+        return fn
+
+    def __getstate__(self):  # the bound kernel is a closure: rebuilt after unpickling
+        state = dict(self.__dict__)
+        state.pop("_lookup1", None)
+        return state
 
     def sphere_average_along_beam(self, distance_m: float) -> float:
         """Mean of G . u_b over all beam directions (uniform on the sphere): an isotropic tumbler's efficiency."""
