@@ -12,8 +12,10 @@ or attitude.  This package holds
 * :mod:`.render`: :func:`render`, a synthetic photo of any target at a pose (ray casting through the
   pixels, Lambert shading, anti-aliased edges, optional blur and noise), **independent** of
   :mod:`ionshepherd.beam.projection`, which it is used to test;
-* :mod:`.contour`: grey image ``G`` -> binary ``B`` (fixed level or Otsu) -> contour ``C``
-  (sub-pixel) -> sensor coordinates -> contour on the projection plane (:func:`extract_contour`);
+* :mod:`.threshold`: the level that tells the target from the sky: the local contrast (the default:
+  each edge at half the contrast between the sky and the face beside it), Otsu's level or a fixed one;
+* :mod:`.contour`: grey image ``G`` -> binary ``B`` -> contour ``C`` (sub-pixel) -> sensor
+  coordinates -> contour on the projection plane (:func:`extract_contour`);
 * :mod:`.pipeline`: :func:`force_from_image`, the force from the photo
   (:func:`ionshepherd.beam.force.force_from_contour`, any projection method).
 
@@ -38,10 +40,11 @@ from .contour import (
 from .model import Camera, misalignment_matrix, sensor_to_plane, z0_from_lidar
 from .pipeline import PhotoForceResult, force_from_image
 from .render import RENDER_ENGINES, RenderedImage, render
+from .threshold import local_contrast, sky_level
 
 __all__ = [
     "Camera", "RenderedImage", "ImageContour", "PhotoForceResult", "ImageContourWarning", "ContourClippedWarning",
     "ManyBlobsWarning", "MANY_BLOBS", "AUTO_MIN_AREA_SHARE", "resolve_min_area_px",
-    "misalignment_matrix", "render", "threshold_level", "extract_contour",
+    "misalignment_matrix", "render", "threshold_level", "local_contrast", "sky_level", "extract_contour",
     "sensor_to_plane", "z0_from_lidar", "force_from_image", "THRESHOLD_METHODS", "CONTOUR_SOURCES", "RENDER_ENGINES",
 ]

@@ -1,4 +1,4 @@
-"""The seed's photo pipeline up to the contour: grey image ``G`` -> binary ``B`` (fixed level or Otsu) ->
+"""The seed's photo pipeline up to the contour: grey image ``G`` -> binary ``B`` (:mod:`.threshold`) ->
 contour ``C`` (:func:`skimage.measure.find_contours`, sub-pixel) -> sensor coordinates (eq. 15) ->
 the projection plane (eqs. 18-19), with speck removal and the pipeline's warnings
 (seed 001, steps 3.B.1-3.B.4)."""
