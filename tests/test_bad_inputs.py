@@ -316,3 +316,15 @@ def test_detumbling_sizes_are_refused_before_the_run(tmp_path, capsys, line, new
     assert main(["simulate", str(p)]) == 2
     err = capsys.readouterr().err
     assert f"[detumbling] {key}" in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("argv,flag", [
+    (["simulate", "seed000_relative.toml", "--series"], "--series"),                    # without --json: ignored before
+    (["campaign", "seed000_campaign.toml", "--checkpoint-every", "5"], "--checkpoint-every"),  # without --checkpoint
+])
+def test_a_flag_that_would_be_ignored_is_refused(capsys, argv, flag):
+    """A flag that does nothing without another is an error naming both, not silently dropped."""
+    argv = [argv[0], str(EXAMPLES / argv[1]), *argv[2:]]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and f"error: {flag}" in err

@@ -44,6 +44,9 @@ from ..registry import COMMANDS, campaign_windows
 __all__ = ["add_parser", "run"]
 
 
+#: ``--checkpoint-every``'s default, s of wall time.
+CHECKPOINT_EVERY_S = 30.0
+
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("campaign", help=COMMANDS["campaign"].help,
                        description="Simulate a de-orbit campaign from the start to the end altitude, averaged or "
@@ -54,7 +57,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--plot", metavar="DIR", help="write the figures (against time and altitude) as PNG into DIR")
     p.add_argument("--mode", choices=MODES, help="override [campaign] mode")
     p.add_argument("--checkpoint", metavar="FILE", help="write the campaign's state to FILE (.npz) at intervals")
-    p.add_argument("--checkpoint-every", metavar="SECONDS", type=float, default=30.0,
+    p.add_argument("--checkpoint-every", metavar="SECONDS", type=float, default=None,
                    help="wall-clock interval between checkpoints (default 30 s)")
     p.add_argument("--resume", action="store_true", help="continue from --checkpoint FILE")
     p.add_argument("--overwrite", action="store_true",
@@ -227,6 +230,10 @@ def run(args: argparse.Namespace) -> int:
         return _run_estimators(args, cmd, cs, mode)
     if args.resume and not args.checkpoint:
         raise ScenarioError("--resume", "needs --checkpoint FILE", "the checkpoint file to continue from")
+    if args.checkpoint_every is not None and not args.checkpoint:
+        raise ScenarioError("--checkpoint-every", "needs --checkpoint FILE", "the file to write the checkpoints to")
+    if args.checkpoint_every is None:
+        args.checkpoint_every = CHECKPOINT_EVERY_S
     if not (args.checkpoint_every > 0):  # NaN too
         raise ScenarioError("--checkpoint-every", f"got {args.checkpoint_every!r}", "a positive interval in s")
     digest = scenario_hash(sc, mode)

@@ -15,6 +15,7 @@ import sys
 
 import numpy as np
 
+from ..errors import ScenarioError
 from ..io.atomic import check_output_dir, output_dir
 from ..io.scenario import load_scenario
 from ..io.scenarios.simulation import (
@@ -116,6 +117,8 @@ def _summary_detumbling(case, run) -> str:
 
 def run(args: argparse.Namespace) -> int:
     cmd = COMMANDS["simulate"]
+    if args.series and not args.json:
+        raise ScenarioError("--series", "adds the time series to the --json output", "--json --series")
     case = cmd.read(load_scenario(args.scenario))
     if args.plot:  # before the work: the folder can be made and written
         check_output_dir(args.plot)

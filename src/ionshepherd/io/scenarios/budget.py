@@ -54,8 +54,8 @@ def _atmosphere(sc: Scenario):
             raise t.error(k, "is used only with space_weather", "remove the key, or set space_weather = 'FILE.csv' or 'cycle'")
     # msis at fixed indices: they must be given, so that pymsis never downloads space weather
     kw = dict(
-        f107=t.float("f107", unit="sfu", positive=True),
-        f107a=t.float("f107a", unit="sfu", positive=True),
+        f107=t.float("f107", unit="sfu", positive=True, max=500.0),  # observed daily F10.7: up to ~370 sfu
+        f107a=t.float("f107a", unit="sfu", positive=True, max=500.0),
         ap=t.float("ap", min=0.0, max=400.0),
         latitude_deg=t.float("latitude_deg", 0.0, unit="deg", min=-90.0, max=90.0),
         longitude_deg=t.float("longitude_deg", 0.0, unit="deg"),
