@@ -248,8 +248,10 @@ def _beam_direction_rotations(t: Section) -> tuple[np.ndarray, bool]:
     elif not (u.ndim == 2 and u.shape[1] == 3):
         raise t.error("beam_direction_body", f"has shape {u.shape}",
                       "[x, y, z] in body axes (the direction the ions travel), or a list of them")
-    if not np.all(np.linalg.norm(u, axis=1) > 0):
+    scale = np.max(np.abs(u), axis=1)
+    if not np.all(scale > 0):
         raise t.error("beam_direction_body", "has a zero vector", "a non-zero direction [x, y, z] in body axes")
+    u = u / scale[:, None]  # a direction: its size is immaterial (1e300 would overflow the norm)
     roll = t.array("roll_deg", np.zeros(()), unit="deg")
     batch = batch or roll.ndim == 1
     roll = np.atleast_1d(roll)
