@@ -506,3 +506,22 @@ def test_running_out_of_memory_is_one_line(monkeypatch, capsys):
     code = cli.main(["budget", str(EX / "seed000_compensator.toml")])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "ran out of memory" in err[0] and "IONSHEPHERD_MEMORY_LIMIT" in err[0]
+
+
+def test_a_checkpoint_that_cannot_be_written_at_the_end_keeps_the_printed_result(tmp_path, capsys, monkeypatch):
+    """The disk fills during the campaign: the last checkpoint fails, but the finished campaign's result
+    is printed (it is not thrown away) and the failure is the one error line (exit 2)."""
+    import json
+
+    import ionshepherd.commands.campaign as C
+
+    def full(path, state, digest):
+        raise OSError(errno.ENOSPC, "No space left on device", str(path))
+
+    monkeypatch.setattr(C, "write_checkpoint", full)
+    scen = EX / "seed000_campaign.toml"
+    code = main(["campaign", str(scen), "--checkpoint", str(tmp_path / "c.npz"), "--json"])
+    out, err = capsys.readouterr()
+    assert code == 2
+    assert json.loads(out)["complete"] is True
+    assert "No space left on device" in err and err.strip().count("\n") == 0

@@ -28,7 +28,7 @@ import time
 from dataclasses import replace
 from typing import Iterator
 
-from ..errors import ScenarioError, interrupt_of
+from ..errors import IonShepherdError, ScenarioError, interrupt_of
 from ..io.atomic import check_output_dir, check_output_file, output_dir
 from ..io.checkpoint import (
     check_checkpoint_target,
@@ -287,8 +287,12 @@ def run(args: argparse.Namespace) -> int:
         if bar is not None:
             bar.close()
     res = run.result
+    late_error = None
     if args.checkpoint:
-        write_checkpoint(args.checkpoint, res.state, digest)
+        try:
+            write_checkpoint(args.checkpoint, res.state, digest)
+        except (OSError, IonShepherdError) as exc:  # the result is printed all the same; the error then ends the run
+            late_error = exc
     if res.paused:
         print(f"ionshepherd campaign: paused after segment {res.state.segment}"
               + (f"; continue with --resume --checkpoint {args.checkpoint}" if args.checkpoint else ""),
@@ -322,4 +326,7 @@ def run(args: argparse.Namespace) -> int:
                       f"{w['descent_rate_km_day'][0]:.4f} / {w['descent_rate_km_day'][1]:.4f} km/day, compensation "
                       f"{w['compensation_thrust_N'][0] * 1e3:.4f} / {w['compensation_thrust_N'][1] * 1e3:.4f} mN, "
                       f"efficiency {w['efficiency'][0]:.4f} / {w['efficiency'][1]:.4f}")
+    if late_error is not None:
+        sys.stdout.flush()
+        raise late_error
     return 0 if res.complete else 3
