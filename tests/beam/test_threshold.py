@@ -141,3 +141,15 @@ def test_local_contrast_on_the_noisy_photo_where_otsu_breaks_the_target():
         res = cm.force_from_image(img, cam, plume, z0_m=7.0, projection_distance_m=F_PLANE, threshold="local")
     assert res.contour.blobs == 1
     assert abs(res.force_N[2] / exact[2] - 1) < 5e-3
+
+
+def test_median3_is_scipys_median_filter_value_for_value():
+    """The median-of-9 network gives scipy.ndimage.median_filter(size=3)'s values exactly (edges
+    reflected), ties included: a median is one of the nine values, so there is no rounding to allow."""
+    rng = np.random.default_rng(7)
+    from ionshepherd.beam.camera.threshold import median3
+
+    for shape in ((3, 3), (4, 9), (64, 37)):
+        g = rng.random(shape)
+        for img in (g, np.round(g * 3) / 3):
+            np.testing.assert_array_equal(median3(img), ndimage.median_filter(img, size=3))

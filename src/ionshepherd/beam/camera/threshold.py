@@ -24,7 +24,7 @@ import numpy as np
 
 from ...errors import GeometryError, InputError
 
-__all__ = ["THRESHOLD_METHODS", "threshold_level", "sky_level", "local_contrast"]
+__all__ = ["THRESHOLD_METHODS", "threshold_level", "sky_level", "local_contrast", "median3"]
 
 #: Named thresholds (a number in (0, 1) is a fixed level).
 THRESHOLD_METHODS = ("otsu", "local")
@@ -123,13 +123,27 @@ def local_contrast(grey: np.ndarray) -> np.ndarray:
     return hit
 
 
+def median3(grey: np.ndarray) -> np.ndarray:
+    """The 3 x 3 median of an image, edges reflected: ``scipy.ndimage.median_filter(grey, size=3)`` value for
+    value (a median is one of the nine values), by the 19 compare-exchanges of the optimal median-of-9
+    network (Paeth 1990; Devillard's ``opt_med9``) on the nine shifted views, elementwise."""
+    g = np.asarray(grey, dtype=float)
+    M, N = g.shape
+    q = np.pad(g, 1, mode="symmetric")  # numpy's "symmetric" is scipy's "reflect": d c b a | a b c d
+    p = [q[i:i + M, j:j + N] for i in range(3) for j in range(3)]
+    for a, b in ((1, 2), (4, 5), (7, 8), (0, 1), (3, 4), (6, 7), (1, 2), (4, 5), (7, 8), (0, 3), (5, 8), (4, 7),
+                 (3, 6), (1, 4), (2, 5), (4, 7), (4, 2), (6, 4), (4, 2)):
+        p[a], p[b] = np.minimum(p[a], p[b]), np.maximum(p[a], p[b])
+    return p[4]
+
+
 def _local_contrast(grey: np.ndarray) -> np.ndarray:
     """:func:`local_contrast` without its memory."""
     from scipy import ndimage
 
     g = np.asarray(grey, dtype=float)
     _check_not_uniform(g)
-    face = ndimage.median_filter(g, size=3)
+    face = median3(g) if g.size <= 2**18 else ndimage.median_filter(g, size=3)  # the same values; each the faster
     b, sigma = sky_level(face)
     top = float(face.max())
     target = face > b + max(TARGET_SIGMAS * sigma, TARGET_MIN_CONTRAST * (top - b))
