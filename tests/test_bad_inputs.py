@@ -328,3 +328,14 @@ def test_a_flag_that_would_be_ignored_is_refused(capsys, argv, flag):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and f"error: {flag}" in err
+
+
+def test_a_campaign_attitude_without_a_target_is_refused(tmp_path, capsys):
+    """Without [target] the beam force is a constant efficiency: an initial tumble there would be ignored,
+    so it is refused naming the key (it used to run as if it were not there)."""
+    src = (EXAMPLES / "seed000_campaign.toml").read_text()
+    assert "[target]" not in src and "\n[campaign]\n" in src
+    p = tmp_path / "c.toml"
+    p.write_text(src.replace("\n[campaign]\n", "\n[campaign]\ninitial_rate_deg_s = [0, 1, 0]\n", 1))
+    assert main(["campaign", str(p)]) == 2
+    assert "[campaign] initial_rate_deg_s: is used only with a [target] table" in capsys.readouterr().err

@@ -337,8 +337,9 @@ def read_campaign(sc: Scenario) -> CampaignScenario:
             except ValueError as exc:
                 raise t.error("debris_inertia_kg_m2", getattr(exc, "problem", str(exc)), getattr(exc, "fix", None)) from None
     else:
-        for key in ("debris_inertia_kg_m2", "force_table_distances_m", "force_table_step_deg", "force_contour"):
-            if key in t:
+        for key in ("debris_inertia_kg_m2", "force_table_distances_m", "force_table_step_deg", "force_contour",
+                    "initial_rate_deg_s", "initial_krylov_deg", "initial_rotation_matrix", "attitude"):
+            if key in t:  # without a target the beam force is a constant efficiency: no attitude to set
                 raise t.error(key, "is used only with a [target] table", f"remove {key}, or add [beam] and [target]")
     pt = t.float("max_pointing_deg", None, unit="deg", positive=True, max=89.9)
     eclipses = t.bool("eclipses", False)
