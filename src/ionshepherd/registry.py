@@ -205,8 +205,13 @@ def _run_image_force(case, method: str | None, image) -> ImageForceRun:
     grey = read_image(image)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", ImageContourWarning)
-        res = force_from_image(grey, case.camera.camera, case.plume, projection_distance_m=case.projection_distance_m,
-                               method=settings.method, **case.camera.pipeline_options(), **settings.method_options())
+        try:
+            res = force_from_image(grey, case.camera.camera, case.plume, projection_distance_m=case.projection_distance_m,
+                                   method=settings.method, **case.camera.pipeline_options(), **settings.method_options())
+        except InputError as exc:  # the photo's own trouble names the photo, a setting's the scenario
+            if exc.field == "image":
+                raise ScenarioError("image", exc.problem, exc.fix, str(image)) from None
+            raise as_scenario_error(exc, case.source) from None
     messages = []
     for w in caught:
         if issubclass(w.category, ImageContourWarning):
