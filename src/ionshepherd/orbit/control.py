@@ -364,7 +364,7 @@ def usage_coefficients(compensation_force_N_, compensator_force_N, max_thrust_N:
     fac = np.broadcast_to(np.asarray(fac, dtype=float), fc.shape)
     thrust = np.maximum(fc - fac, 0.0)
     k_ec = thrust / max_thrust_N
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # k_ac is clipped to [0, 1] below
         ratio = np.where(fac > 0, fc / np.where(fac > 0, fac, 1.0), 0.0)
     k_ac = np.where(k_ec > 0, 1.0, np.clip(ratio, 0.0, 1.0))
     return UsageCoefficients(thrust, k_ec, k_ac)
