@@ -339,3 +339,15 @@ def test_a_campaign_attitude_without_a_target_is_refused(tmp_path, capsys):
     p.write_text(src.replace("\n[campaign]\n", "\n[campaign]\ninitial_rate_deg_s = [0, 1, 0]\n", 1))
     assert main(["campaign", str(p)]) == 2
     assert "[campaign] initial_rate_deg_s: is used only with a [target] table" in capsys.readouterr().err
+
+
+def test_a_budget_that_overflows_is_one_error_line(tmp_path, capsys):
+    """A debris of 1e-305 kg (a typo for 1e3?) overflowed the impulses to inf, printed with exit 0 and numpy
+    warnings; it is now the one line naming the tables to check (exit 2)."""
+    src = (EXAMPLES / "seed000_compensator.toml").read_text()
+    assert "\nmass_kg = 1575.0" in src
+    p = tmp_path / "b.toml"
+    p.write_text(src.replace("\nmass_kg = 1575.0", "\nmass_kg = 1e-305", 1))
+    assert main(["budget", str(p)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "is not finite" in err and "[debris]" in err
